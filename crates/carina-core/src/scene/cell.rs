@@ -1,0 +1,177 @@
+//! Scene tables for the robots, the camera and the physics.
+
+use super::{finite, positive};
+use crate::pose::pose_from_xyz_rpy;
+use crate::{CoreError, Pose, Result};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A pose written as translation (m) + roll/pitch/yaw (rad, URDF convention).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseConfig {
+    /// Translation (m).
+    pub xyz_m: [f64; 3],
+    /// Roll, pitch, yaw (rad).
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+}
+
+impl PoseConfig {
+    /// The isometry this describes.
+    pub fn to_pose(&self) -> Pose {
+        pose_from_xyz_rpy(self.xyz_m, self.rpy_rad)
+    }
+
+    fn validate(&self, ctx: &str, field: &str) -> Result<()> {
+        finite(ctx, &format!("{field}.xyz_m"), &self.xyz_m)?;
+        finite(ctx, &format!("{field}.rpy_rad"), &self.rpy_rad)
+    }
+}
+
+/// Both arms of the cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotsConfig {
+    /// The UR10e carrying the electrocautery.
+    pub ur10e: ArmConfig,
+    /// The UR5 carrying the camera.
+    pub ur5: ArmConfig,
+}
+
+impl RobotsConfig {
+    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+        self.ur10e.validate(ctx, "robots.ur10e")?;
+        self.ur5.validate(ctx, "robots.ur5")
+    }
+}
+
+/// One arm: its URDF, where its base stands and its home configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// The arm's URDF (relative to the scene file).
+    pub urdf: PathBuf,
+    /// `world_from_base`.
+    pub base: PoseConfig,
+    /// Home joint configuration (rad).
+    pub home_q_rad: [f64; 6],
+}
+
+impl ArmConfig {
+    fn validate(&self, ctx: &str, field: &str) -> Result<()> {
+        if self.urdf.as_os_str().is_empty() {
+            return Err(CoreError::invalid(
+                ctx,
+                format!("{field}.urdf"),
+                "must name a URDF file",
+            ));
+        }
+        self.base.validate(ctx, &format!("{field}.base"))?;
+        finite(ctx, &format!("{field}.home_q_rad"), &self.home_q_rad)
+    }
+}
+
+/// Camera resolution modes of the Zivid 2+ M60.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum CameraResolution {
+    /// 2448 × 2048.
+    #[serde(rename = "full")]
+    Full,
+    /// 2 × 2 subsampled, 1224 × 1024.
+    #[default]
+    #[serde(rename = "2x2")]
+    Sub2x2,
+    /// 4 × 4 subsampled, 612 × 512.
+    #[serde(rename = "4x4")]
+    Sub4x4,
+}
+
+impl CameraResolution {
+    /// `(width, height)` in pixels.
+    pub fn size_px(&self) -> (u32, u32) {
+        match self {
+            CameraResolution::Full => (2448, 2048),
+            CameraResolution::Sub2x2 => (1224, 1024),
+            CameraResolution::Sub4x4 => (612, 512),
+        }
+    }
+}
+
+/// Which depth-noise model the synthetic camera applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraNoiseKind {
+    /// Exact depth.
+    None,
+    /// Structured-light model: range-dependent noise, shadows, grazing and specular dropouts.
+    #[default]
+    StructuredLight,
+}
+
+/// The camera on the UR5 flange.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraConfig {
+    /// The camera-mount URDF (flange → optical frame), relative to the scene file.
+    pub mount_urdf: PathBuf,
+    /// Resolution mode.
+    pub resolution: CameraResolution,
+    /// Depth noise model.
+    pub noise: CameraNoiseKind,
+    /// Depth noise standard deviation at 1 m range (m); it scales with range squared.
+    pub depth_noise_std_at_1m_m: f64,
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            mount_urdf: PathBuf::from("../urdf/camera_mount.urdf"),
+            resolution: CameraResolution::default(),
+            noise: CameraNoiseKind::default(),
+            depth_noise_std_at_1m_m: 0.0005,
+        }
+    }
+}
+
+impl CameraConfig {
+    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+        super::non_negative(
+            ctx,
+            "camera.depth_noise_std_at_1m_m",
+            self.depth_noise_std_at_1m_m,
+        )
+    }
+}
+
+/// Physics stepping.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Physics time step (s).
+    pub dt_s: f64,
+    /// Solver substeps per step.
+    pub substeps: u32,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0 / 240.0,
+            substeps: 4,
+        }
+    }
+}
+
+impl SimConfig {
+    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+        positive(ctx, "sim.dt_s", self.dt_s)?;
+        if self.dt_s > 0.05 {
+            return Err(CoreError::invalid(ctx, "sim.dt_s", "must be ≤ 0.05 s"));
+        }
+        if self.substeps == 0 {
+            return Err(CoreError::invalid(ctx, "sim.substeps", "must be ≥ 1"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,167 @@
+//! Scene tables for the ex-vivo tissue model (chicken base, porcine trachea half-pipe, tumor).
+//!
+//! Geometry is given in the `trachea` frame: +x along the airway, +y across it, +z up. The
+//! origin is on the airway axis at the middle of the half-pipe's length; the base block lies
+//! under the pipe and the tumor grows from the base through the wall's central hole into the
+//! lumen.
+
+use super::cell::PoseConfig;
+use super::{non_negative, positive};
+use crate::{CoreError, Result};
+use serde::{Deserialize, Serialize};
+
+/// The tissue model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TissueConfig {
+    /// Voxel edge length (m).
+    #[serde(default = "default_voxel_size_m")]
+    pub voxel_size_m: f64,
+    /// `world_from_trachea`: where the model sits on the plate.
+    pub pose: PoseConfig,
+    /// Chicken base block.
+    pub base: BaseBlockConfig,
+    /// Trachea half-pipe.
+    pub trachea: TracheaConfig,
+    /// Tumor protrusion.
+    pub tumor: TumorConfig,
+}
+
+fn default_voxel_size_m() -> f64 {
+    0.00025
+}
+
+/// The chicken base block (a box under the trachea).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseBlockConfig {
+    /// Extent along the airway, x (m).
+    pub length_m: f64,
+    /// Extent across the airway, y (m).
+    pub width_m: f64,
+    /// Thickness, z (m).
+    pub thickness_m: f64,
+}
+
+/// The porcine trachea, cut lengthwise into a half-pipe lying lumen-up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TracheaConfig {
+    /// Length along the airway (m).
+    pub length_m: f64,
+    /// Inner (lumen) radius (m).
+    pub inner_radius_m: f64,
+    /// Wall thickness (m).
+    pub wall_thickness_m: f64,
+    /// Radius of the central hole the tumor grows through (m).
+    pub hole_radius_m: f64,
+}
+
+/// The tumor: a seeded, lobed, noisy ellipsoid growing from the base into the lumen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TumorConfig {
+    /// Footprint diameter along x (m).
+    pub diameter_m: f64,
+    /// Height above the lumen floor (m).
+    pub height_m: f64,
+    /// Footprint eccentricity in [0, 1): y-extent = x-extent · sqrt(1 − e²).
+    #[serde(default)]
+    pub eccentricity: f64,
+    /// Number of surface lobes (0 = smooth ellipsoid).
+    #[serde(default)]
+    pub lobes: u32,
+    /// Relative lobe amplitude in [0, 0.5].
+    #[serde(default)]
+    pub lobe_amplitude: f64,
+    /// Relative amplitude of seeded smooth surface noise in [0, 0.3].
+    #[serde(default)]
+    pub noise_amplitude: f64,
+    /// Extra seed for the tumor shape (mixed with the scene seed).
+    #[serde(default)]
+    pub shape_seed: u64,
+}
+
+impl TissueConfig {
+    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+        positive(ctx, "tissue.voxel_size_m", self.voxel_size_m)?;
+        if self.voxel_size_m > 0.005 {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.voxel_size_m",
+                "must be ≤ 5 mm",
+            ));
+        }
+        let b = &self.base;
+        positive(ctx, "tissue.base.length_m", b.length_m)?;
+        positive(ctx, "tissue.base.width_m", b.width_m)?;
+        positive(ctx, "tissue.base.thickness_m", b.thickness_m)?;
+        let t = &self.trachea;
+        positive(ctx, "tissue.trachea.length_m", t.length_m)?;
+        positive(ctx, "tissue.trachea.inner_radius_m", t.inner_radius_m)?;
+        positive(ctx, "tissue.trachea.wall_thickness_m", t.wall_thickness_m)?;
+        positive(ctx, "tissue.trachea.hole_radius_m", t.hole_radius_m)?;
+        if t.length_m > b.length_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.length_m",
+                "trachea is longer than the base block",
+            ));
+        }
+        if 2.0 * (t.inner_radius_m + t.wall_thickness_m) > b.width_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.inner_radius_m",
+                "trachea (outer diameter) is wider than the base block",
+            ));
+        }
+        if 2.0 * t.hole_radius_m >= t.length_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.hole_radius_m",
+                "hole is longer than the trachea",
+            ));
+        }
+        let u = &self.tumor;
+        positive(ctx, "tissue.tumor.diameter_m", u.diameter_m)?;
+        positive(ctx, "tissue.tumor.height_m", u.height_m)?;
+        if u.diameter_m >= t.length_m || u.diameter_m >= b.width_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.diameter_m",
+                "tumor is larger than the base/trachea",
+            ));
+        }
+        if u.height_m >= t.inner_radius_m * 2.0 {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.height_m",
+                "tumor is taller than the lumen",
+            ));
+        }
+        if !(0.0..1.0).contains(&u.eccentricity) {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.eccentricity",
+                "must be in [0, 1)",
+            ));
+        }
+        non_negative(ctx, "tissue.tumor.lobe_amplitude", u.lobe_amplitude)?;
+        if u.lobe_amplitude > 0.5 {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.lobe_amplitude",
+                "must be ≤ 0.5",
+            ));
+        }
+        non_negative(ctx, "tissue.tumor.noise_amplitude", u.noise_amplitude)?;
+        if u.noise_amplitude > 0.3 {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.noise_amplitude",
+                "must be ≤ 0.3",
+            ));
+        }
+        Ok(())
+    }
+}
