@@ -1,1 +1,7 @@
-fn main() {}
+//! `carina`: the command-line front end of the Carina digital twin.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

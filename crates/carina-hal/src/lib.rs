@@ -1,0 +1,23 @@
+//! `carina-hal`: the backend traits the Carina workflow is written against.
+//!
+//! A backend (the rapier simulation, the real UR cell) implements [`Arm`], [`RgbdCamera`],
+//! [`Cautery`], [`Gripper`] and [`Clock`]; the person (or a simulated expert) implements
+//! [`Supervisor`]. [`dummy`] holds simple in-memory implementations, [`guard`] the safety
+//! decorators every motion passes through, and `conformance` (feature `testing`) the suite
+//! every backend must pass.
+
+pub mod dummy;
+pub mod error;
+pub mod guard;
+pub mod safety;
+pub mod supervisor;
+pub mod traits;
+
+#[cfg(feature = "testing")]
+pub mod conformance;
+
+pub use error::{HalError, Result};
+pub use supervisor::{
+    CutReview, Decision, DetectionClass, LabeledBox, SegmentationReview, Supervisor,
+};
+pub use traits::{Arm, Cautery, Clock, Gripper, MotionId, MotionStatus, RgbdCamera};
