@@ -23,15 +23,22 @@ lint:
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 # Python tools used only as independent oracles and baselines (never by the binary).
-$(PY):
-	python3 -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -r requirements-dev.txt
+STAMP := $(VENV)/.installed
 
-venv: $(PY)
+$(STAMP): requirements-dev.txt
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
+	touch $(STAMP)
 
-oracle: $(PY)
-	@echo "oracle tests: none yet"
+venv: $(STAMP)
+
+# Independent oracles: each compares our code with a third-party implementation.
+oracle: $(STAMP)
+	@mkdir -p target/oracle
+	@for arm in ur10e ur5; do \
+	  $(CARGO) run -q -p carina-kinematics --example ik_dump -- $$arm 2000 > target/oracle/$$arm.txt && \
+	  $(PY) crates/carina-kinematics/tests/oracle_ur_analytic_ik.py $$arm target/oracle/$$arm.txt || exit 1; \
+	done
 
 bench:
 	$(CARGO) bench --workspace

@@ -121,6 +121,95 @@ pub struct CameraConfig {
     pub noise: CameraNoiseKind,
     /// Depth noise standard deviation at 1 m range (m); it scales with range squared.
     pub depth_noise_std_at_1m_m: f64,
+    /// The rest of the structured-light sensor model (dropouts, projector, misregistration).
+    pub sensor: CameraSensorConfig,
+}
+
+/// Structured-light sensor parameters of the synthetic camera (see `carina-camera` for the
+/// formulas). Ignored when `camera.noise = "none"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSensorConfig {
+    /// Projector position along the camera's +x axis (m; negative = −x side).
+    pub projector_baseline_m: f64,
+    /// A point is missing when the cosine between its normal and the camera or projector
+    /// direction is below this (grazing incidence).
+    pub grazing_min_cos: f64,
+    /// Half-angle of the cone around the mirror direction of the projector light in which wet
+    /// tissue saturates (rad).
+    pub specular_cone_rad: f64,
+    /// Probability that a wet point inside that cone is missing.
+    pub specular_dropout_prob: f64,
+    /// Probability that any wet point is missing (speckle).
+    pub speckle_dropout_prob: f64,
+    /// Largest colour-to-depth misregistration (px); 0 = aligned.
+    pub misregistration_max_px: u32,
+}
+
+impl Default for CameraSensorConfig {
+    fn default() -> Self {
+        Self {
+            projector_baseline_m: 0.12,
+            grazing_min_cos: 0.17,
+            specular_cone_rad: 0.08,
+            specular_dropout_prob: 0.8,
+            speckle_dropout_prob: 0.01,
+            misregistration_max_px: 0,
+        }
+    }
+}
+
+impl CameraSensorConfig {
+    /// Checks value ranges; `ctx` and the dotted field name are in the error.
+    pub fn validate(&self, ctx: &str) -> Result<()> {
+        finite(
+            ctx,
+            "camera.sensor.projector_baseline_m",
+            &[self.projector_baseline_m],
+        )?;
+        if self.projector_baseline_m.abs() > 0.5 {
+            return Err(CoreError::invalid(
+                ctx,
+                "camera.sensor.projector_baseline_m",
+                "must be within ±0.5 m",
+            ));
+        }
+        for (name, v) in [
+            ("camera.sensor.grazing_min_cos", self.grazing_min_cos),
+            (
+                "camera.sensor.specular_dropout_prob",
+                self.specular_dropout_prob,
+            ),
+            (
+                "camera.sensor.speckle_dropout_prob",
+                self.speckle_dropout_prob,
+            ),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err(CoreError::invalid(
+                    ctx,
+                    name,
+                    format!("must be in [0, 1], got {v}"),
+                ));
+            }
+        }
+        let c = self.specular_cone_rad;
+        if !(c.is_finite() && (0.0..=std::f64::consts::FRAC_PI_2).contains(&c)) {
+            return Err(CoreError::invalid(
+                ctx,
+                "camera.sensor.specular_cone_rad",
+                format!("must be in [0, π/2], got {c}"),
+            ));
+        }
+        if self.misregistration_max_px > 16 {
+            return Err(CoreError::invalid(
+                ctx,
+                "camera.sensor.misregistration_max_px",
+                "must be ≤ 16",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for CameraConfig {
@@ -130,6 +219,7 @@ impl Default for CameraConfig {
             resolution: CameraResolution::default(),
             noise: CameraNoiseKind::default(),
             depth_noise_std_at_1m_m: 0.0005,
+            sensor: CameraSensorConfig::default(),
         }
     }
 }
@@ -140,7 +230,8 @@ impl CameraConfig {
             ctx,
             "camera.depth_noise_std_at_1m_m",
             self.depth_noise_std_at_1m_m,
-        )
+        )?;
+        self.sensor.validate(ctx)
     }
 }
 

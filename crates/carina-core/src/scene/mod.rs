@@ -9,7 +9,8 @@ mod procedure;
 mod tissue;
 
 pub use cell::{
-    ArmConfig, CameraConfig, CameraNoiseKind, CameraResolution, PoseConfig, RobotsConfig, SimConfig,
+    ArmConfig, CameraConfig, CameraNoiseKind, CameraResolution, CameraSensorConfig, PoseConfig,
+    RobotsConfig, SimConfig,
 };
 pub use procedure::{
     CauteryConfig, InjectedErrors, PlannerConfig, PoseError, SupervisorConfig, SupervisorPolicy,

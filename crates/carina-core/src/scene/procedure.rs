@@ -20,6 +20,9 @@ pub struct CauteryConfig {
     pub efficiency: f64,
     /// Char thickness per unit linear energy density (m per J/m).
     pub char_m_per_j_per_m: f64,
+    /// Length of the energized electrode segment, measured from the tip back along the
+    /// electrode axis, that cuts tissue (m); 0 = the tip alone.
+    pub active_length_m: f64,
 }
 
 impl Default for CauteryConfig {
@@ -31,12 +34,14 @@ impl Default for CauteryConfig {
             vaporization_energy_j_per_m3: 2.6e9,
             efficiency: 0.5,
             char_m_per_j_per_m: 2.5e-8,
+            active_length_m: 0.005,
         }
     }
 }
 
 impl CauteryConfig {
-    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+    /// Checks value ranges; the error names `ctx` and the field.
+    pub fn validate(&self, ctx: &str) -> Result<()> {
         non_negative(ctx, "cautery.power_w", self.power_w)?;
         if self.power_w > 300.0 {
             return Err(CoreError::invalid(
@@ -63,7 +68,16 @@ impl CauteryConfig {
         if self.efficiency > 1.0 {
             return Err(CoreError::invalid(ctx, "cautery.efficiency", "must be ≤ 1"));
         }
-        non_negative(ctx, "cautery.char_m_per_j_per_m", self.char_m_per_j_per_m)
+        non_negative(ctx, "cautery.char_m_per_j_per_m", self.char_m_per_j_per_m)?;
+        non_negative(ctx, "cautery.active_length_m", self.active_length_m)?;
+        if self.active_length_m > 0.05 {
+            return Err(CoreError::invalid(
+                ctx,
+                "cautery.active_length_m",
+                "must be ≤ 50 mm",
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -83,7 +83,9 @@ pub struct TumorConfig {
 }
 
 impl TissueConfig {
-    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+    /// Checks value ranges; `ctx` (a file path or type name) and the dotted field name are in
+    /// the error.
+    pub fn validate(&self, ctx: &str) -> Result<()> {
         positive(ctx, "tissue.voxel_size_m", self.voxel_size_m)?;
         if self.voxel_size_m > 0.005 {
             return Err(CoreError::invalid(
@@ -120,6 +122,13 @@ impl TissueConfig {
                 ctx,
                 "tissue.trachea.hole_radius_m",
                 "hole is longer than the trachea",
+            ));
+        }
+        if t.hole_radius_m >= t.inner_radius_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.hole_radius_m",
+                "hole is wider than the lumen (must be < inner_radius_m)",
             ));
         }
         let u = &self.tumor;

@@ -1,0 +1,99 @@
+//! `carina-tissue`: the voxel model of the paper's ex-vivo CAO tissue phantom (a chicken base,
+//! a porcine trachea half-pipe with a central hole, and a tumor growing through the hole into
+//! the lumen), ablated by a virtual electrocautery and retracted by a gripper, with the outcome
+//! metrics the paper reports. The voxel labels are exact ground truth: they play the role of
+//! the paper's pre- and post-procedure CT.
+//!
+//! # Frames and storage
+//! Everything is in the `trachea` frame (+x along the airway, +y across, +z up; origin on the
+//! airway axis at the middle of the pipe; `world_from_trachea` = the scene's `tissue.pose`).
+//! The [`VoxelGrid`] is dense, one byte per voxel ([`Voxel`]: current material, pre-procedure
+//! material, moved flag), x fastest; [`VoxelGrid::material_at_index`] is the ray caster's
+//! query. The default 0.25 mm voxels give 304 × 204 × 86 voxels (5.3 MB) for model 1.
+//! Geometry construction is documented in [`build`]; [`random_config`] draws models within
+//! the paper's ranges.
+//!
+//! # Ablation model ([`TissueModel::ablate_segment`])
+//! The energized electrode is the segment from the tip back along the electrode axis for
+//! `cautery.active_length_m`. During one simulation step the tip moves from `tip_from` to
+//! `tip_to`; the step sweeps the parallelogram spanned by the motion and the active segment.
+//! From the linear energy density `E' = P / v` (J/m; `v` clamped to
+//! [`ablation::MIN_SPEED_M_PER_S`]):
+//! * the vaporized cross-section is `A = η·E'/e_v` (η = `efficiency`, e_v =
+//!   `vaporization_energy_j_per_m3`, the energy to heat water-rich tissue to 100 °C and boil
+//!   it, ≈ 2.6 GJ/m³), and the kerf radius is `r_k = √(r_e² + A/π)` around the swept segment
+//!   (r_e = `electrode_radius_m`: the electrode's own cross-section plus the vaporized area);
+//!   voxels whose centre lies within `r_k` of the swept parallelogram become air;
+//! * tissue within `r_k + t_c` with `t_c = k_c·E'` (k_c = `char_m_per_j_per_m`) turns to char
+//!   (keeping its origin label).
+//!
+//! Removal is strictly increasing in power and decreasing in speed. With the defaults (24 W,
+//! 2 mm/s, η = 0.5, r_e = 0.4 mm) `r_k` ≈ 0.95 mm (a ≈ 1.9 mm wide kerf) and `t_c` = 0.3 mm,
+//! in the range reported for monopolar cutting of soft tissue. The lumped "energy per
+//! vaporized volume" model is the steady-state form of the thermal ablation models used for
+//! electrosurgery and laser cutting (J. A. Pearce, *Electrosurgery*, Chapman & Hall, 1986;
+//! A. J. Welch & M. J. C. van Gemert, *Optical-Thermal Response of Laser-Irradiated Tissue*,
+//! Springer, the chapters on steady-state ablation): e_v ≈ ρ·(c·ΔT + L_v) ≈
+//! 1050 kg/m³ · (4.2 kJ/kg/K · 63 K + 2.26 MJ/kg) ≈ 2.6 GJ/m³. The char layer proportional to
+//! linear energy is a first-order fit to the growth of the thermal-damage margin with
+//! delivered energy, not a derived law; its coefficient is a scene parameter.
+//!
+//! Work touches only the voxels in the bounding box of the swept volume (air voxels are
+//! skipped at the cost of one byte read), so cost scales with the swept volume, not the grid.
+//! Steps that continue one straight motion with the same settings are coalesced into chunks
+//! of ≤ half a voxel of tip travel (the same voxels as applying each step; the grid may lag the
+//! tip by < half a voxel until [`TissueModel::flush_ablation`], which `begin_cut`, `retract`,
+//! `summary` and the exports apply themselves). Zero power removes nothing.
+//!
+//! # Retraction ([`TissueModel::retract`])
+//! A rigid hinge peel about the current cut front, documented in [`retract`]: tissue severed
+//! from the base moves into a separate rigid [`Flap`] component with its own
+//! `trachea_from_component` pose. The voxels are not resampled: the flap's grid keeps the
+//! pre-procedure lattice positions (component frame), so a ray caster transforms its ray by
+//! `trachea_from_component⁻¹` and walks [`Flap::grid`] like the main grid.
+//! [`TissueModel::material_at_point`] already looks in both.
+//!
+//! # Metrics ([`TissueModel::summary`] → [`OutcomeSummary`])
+//! * **Tumor volume removed** (`tumor_volume_removed_pct`): as in the paper's pre/post CT
+//!   comparison, the volume of tissue removed — vaporized plus detached (the detached flap and
+//!   any tissue no longer connected to the base) — as a percentage of the pre-procedure tumor
+//!   volume; it exceeds 100 % when healthy tissue went too. `tumor_only_removed_pct` counts
+//!   only tissue labelled tumor before the procedure; `healthy_volume_removed_mm3` reports the
+//!   healthy part (base + trachea) separately.
+//! * **Perforation** (`perforated`, `min_wall_thickness_mm`): the wall is sampled along radial
+//!   lines (one per voxel of lumen surface, outside the hole); a line with no wall tissue left
+//!   (char counts as wall) is a perforation — the cut went through the full wall thickness.
+//!   The smallest remaining thickness over all lines is reported too.
+//! * **Lumen reopening** (`lumen_reopening_pct`): the clinical criterion (Mudambi et al.
+//!   2017: > 50 % of the nominal diameter). Per cross-section of the half-pipe,
+//!   `100·√(A_free / A_lumen)`, the free area's equivalent diameter over the nominal one
+//!   (A_lumen = the half-disc under the rim); the worst cross-section is reported.
+//! * **Cut-surface RMSE** (`cut_surface_rmse_mm`): as in the paper, for every charred point of
+//!   the post-procedure surface seen from above (the top voxel of each column over the pipe,
+//!   when charred), the z difference to the goal surface (true lumen surface + planned offset,
+//!   or a fitted surface via [`TissueModel::summary_with_surface`]); RMSE over those points.
+//! * **Per-cut breakdown** (`cuts`): [`CutRecord`] per [`TissueModel::begin_cut`].
+
+pub mod ablation;
+pub mod build;
+pub mod error;
+pub mod export;
+pub mod grid;
+pub mod io;
+pub mod material;
+pub mod metrics;
+pub mod model;
+pub mod retract;
+pub mod shape;
+mod sweep;
+
+pub use ablation::{AblationReport, KerfModel};
+pub use build::{Geometry, random_config};
+pub use error::{Result, TissueError};
+pub use export::{SurfacePoint, VoxelMesh};
+pub use grid::{Aabb, VoxelGrid};
+pub use material::{Material, Voxel};
+pub use metrics::{CutGoal, OutcomeSummary};
+pub use model::{CutRecord, Flap, TissueModel};
+pub use retract::{RetractReport, RetractSpec};
+pub use shape::TumorShape;

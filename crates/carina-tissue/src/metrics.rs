@@ -1,0 +1,315 @@
+//! Outcome metrics, defined as the paper measures them (see the crate docs).
+
+use crate::material::Material;
+use crate::model::{CutRecord, TissueModel};
+use crate::retract::{anchored_mask, lattice_offset};
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
+
+/// The goal cut surface: the true lumen surface raised by the planned offset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CutGoal {
+    /// Planned offset above the trachea surface (m; the paper uses 1 mm).
+    pub offset_m: f64,
+}
+
+/// How a resection went (units in the names).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeSummary {
+    /// Voxel edge (mm).
+    pub voxel_size_mm: f64,
+    /// Pre-procedure tumor volume (mm³).
+    pub tumor_volume_pre_mm3: f64,
+    /// Tumor vaporized by the cautery (mm³).
+    pub tumor_vaporized_mm3: f64,
+    /// Tumor in detached tissue (the detached flap and free-floating pieces, mm³).
+    pub tumor_detached_mm3: f64,
+    /// Tumor still attached (mm³, includes charred tumor).
+    pub tumor_remaining_mm3: f64,
+    /// Healthy tissue (base + trachea) vaporized or detached (mm³).
+    pub healthy_volume_removed_mm3: f64,
+    /// Trachea wall vaporized or detached (mm³).
+    pub trachea_volume_removed_mm3: f64,
+    /// The paper's figure: all tissue removed (vaporized + detached, tumor and healthy) as a
+    /// percentage of the pre-procedure tumor volume; over 100 % means healthy tissue went too.
+    pub tumor_volume_removed_pct: f64,
+    /// Tumor removed (vaporized + detached) as a percentage of the pre-procedure tumor (≤ 100).
+    pub tumor_only_removed_pct: f64,
+    /// True when, somewhere outside the hole, no wall tissue is left along a radial line.
+    pub perforated: bool,
+    /// Area of lumen surface over perforated wall (mm²).
+    pub perforated_area_mm2: f64,
+    /// Smallest remaining wall thickness along a radial line outside the hole (mm; char counts
+    /// as wall).
+    pub min_wall_thickness_mm: f64,
+    /// Nominal wall thickness (mm).
+    pub nominal_wall_thickness_mm: f64,
+    /// Equivalent-diameter lumen reopening at the worst cross-section now (%).
+    pub lumen_reopening_pct: f64,
+    /// The same before the procedure (%).
+    pub lumen_reopening_pre_pct: f64,
+    /// Airway position of the worst cross-section (mm).
+    pub worst_cross_section_x_mm: f64,
+    /// RMSE of the charred surface's z against the goal surface (mm); `None` without char.
+    pub cut_surface_rmse_mm: Option<f64>,
+    /// Mean signed z error of the charred surface (mm, positive = above the goal).
+    pub cut_surface_mean_error_mm: Option<f64>,
+    /// Number of charred surface points the RMSE used.
+    pub cut_surface_points: usize,
+    /// Planned offset of the goal surface (mm).
+    pub goal_offset_mm: f64,
+    /// True when the retracted flap no longer touches the tissue.
+    pub flap_detached: bool,
+    /// Per-cut breakdown.
+    pub cuts: Vec<CutRecord>,
+}
+
+impl TissueModel {
+    /// The outcome against the true lumen surface raised by `goal.offset_m` (pending ablation
+    /// included).
+    pub fn summary(&self, goal: &CutGoal) -> OutcomeSummary {
+        let g = self.geometry;
+        let off = goal.offset_m;
+        self.summary_with_surface(goal.offset_m, &|x, y| {
+            g.trachea_surface_z(x, y).map(|z| z + off)
+        })
+    }
+
+    /// The outcome against an arbitrary goal surface `z = goal(x, y)` (trachea frame, m), e.g.
+    /// a fitted surface + offset as in the paper; `offset_m` is only reported.
+    pub fn summary_with_surface(
+        &self,
+        offset_m: f64,
+        goal: &dyn Fn(f64, f64) -> Option<f64>,
+    ) -> OutcomeSummary {
+        if self.pending.is_some() {
+            let mut applied = self.clone();
+            applied.flush_ablation();
+            return applied.summary_with_surface(offset_m, goal);
+        }
+        let vv = self.grid.voxel_volume_mm3();
+        let flap_detached = self.flap_detached();
+        // Volumes by pre-procedure label: vaporized, detached, remaining.
+        let anchored = anchored_mask(&self.grid, |_, _, _| true);
+        let (mut vap, mut det, mut rem) = ([0u64; 5], [0u64; 5], [0u64; 5]);
+        for (n, v) in self.grid.voxels().iter().enumerate() {
+            let o = v.origin() as usize;
+            if v.moved() {
+                continue;
+            }
+            match (v.material().is_tissue(), anchored[n]) {
+                (false, _) => vap[o] += 1,
+                (true, true) => rem[o] += 1,
+                (true, false) => det[o] += 1,
+            }
+        }
+        if let Some(f) = &self.flap {
+            for v in f.grid.voxels() {
+                let o = v.origin() as usize;
+                if *v == crate::material::Voxel::AIR {
+                    continue;
+                }
+                match (v.material().is_tissue(), flap_detached) {
+                    (false, _) => vap[o] += 1,
+                    (true, true) => det[o] += 1,
+                    (true, false) => rem[o] += 1,
+                }
+            }
+        }
+        let (t, b, w) = (
+            Material::Tumor as usize,
+            Material::Base as usize,
+            Material::Trachea as usize,
+        );
+        let pre = self.initial_counts[t] as f64 * vv;
+        let tumor_removed = (vap[t] + det[t]) as f64 * vv;
+        let healthy_removed = (vap[b] + det[b] + vap[w] + det[w]) as f64 * vv;
+        let pct = |x: f64| if pre > 0.0 { 100.0 * x / pre } else { 0.0 };
+        let wall = self.wall_check();
+        let lumen = self.lumen_reopening();
+        let rmse = self.cut_surface_error(goal);
+        OutcomeSummary {
+            voxel_size_mm: self.grid.voxel_size_m() * 1e3,
+            tumor_volume_pre_mm3: pre,
+            tumor_vaporized_mm3: vap[t] as f64 * vv,
+            tumor_detached_mm3: det[t] as f64 * vv,
+            tumor_remaining_mm3: rem[t] as f64 * vv,
+            healthy_volume_removed_mm3: healthy_removed,
+            trachea_volume_removed_mm3: (vap[w] + det[w]) as f64 * vv,
+            tumor_volume_removed_pct: pct(tumor_removed + healthy_removed),
+            tumor_only_removed_pct: pct(tumor_removed),
+            perforated: wall.perforated_lines > 0,
+            perforated_area_mm2: wall.perforated_area_mm2,
+            min_wall_thickness_mm: wall.min_thickness_m * 1e3,
+            nominal_wall_thickness_mm: self.config.trachea.wall_thickness_m * 1e3,
+            lumen_reopening_pct: lumen.now_pct,
+            lumen_reopening_pre_pct: lumen.pre_pct,
+            worst_cross_section_x_mm: lumen.worst_x_m * 1e3,
+            cut_surface_rmse_mm: rmse.map(|r| r.0 * 1e3),
+            cut_surface_mean_error_mm: rmse.map(|r| r.1 * 1e3),
+            cut_surface_points: rmse.map_or(0, |r| r.2),
+            goal_offset_mm: offset_m * 1e3,
+            flap_detached,
+            cuts: self.cuts.clone(),
+        }
+    }
+
+    /// Remaining wall along radial lines over the pipe, outside the hole.
+    fn wall_check(&self) -> WallCheck {
+        let g = &self.geometry;
+        let s = self.grid.voxel_size_m();
+        let (r, t) = (g.inner_radius_m, g.outer_radius_m - g.inner_radius_m);
+        let samples = ((t / (s / 2.0)).ceil() as usize).max(2);
+        let dphi = s / r;
+        let nphi = ((std::f64::consts::PI - 2.0 * dphi) / dphi).floor() as usize;
+        let nxl = ((2.0 * g.half_length_m - 2.0 * s) / s).floor() as usize;
+        let hole2 = (g.hole_radius_m + s).powi(2);
+        let mut out = WallCheck {
+            perforated_lines: 0,
+            perforated_area_mm2: 0.0,
+            min_thickness_m: t,
+        };
+        for ix in 0..=nxl {
+            let x = -g.half_length_m + s + ix as f64 * s;
+            for ip in 0..=nphi {
+                let phi = -std::f64::consts::FRAC_PI_2 + dphi + ip as f64 * dphi;
+                let (sy, cz) = (phi.sin(), -phi.cos());
+                let near_hole = [r, r + t]
+                    .iter()
+                    .any(|rho| x * x + (rho * sy).powi(2) < hole2);
+                if near_hole {
+                    continue;
+                }
+                let mut kept = 0usize;
+                for q in 0..samples {
+                    let rho = r + (q as f64 + 0.5) * t / samples as f64;
+                    let p = Point3::new(x, rho * sy, rho * cz);
+                    let v = self
+                        .grid
+                        .index_of_point(&p)
+                        .and_then(|[i, j, k]| self.grid.voxel(i, j, k));
+                    if v.is_some_and(|v| {
+                        v.origin() == Material::Trachea && v.material().is_tissue()
+                    }) {
+                        kept += 1;
+                    }
+                }
+                let thick = kept as f64 * t / samples as f64;
+                out.min_thickness_m = out.min_thickness_m.min(thick);
+                if kept == 0 {
+                    out.perforated_lines += 1;
+                    out.perforated_area_mm2 += (s * 1e3) * (dphi * r * 1e3);
+                }
+            }
+        }
+        out
+    }
+
+    /// Equivalent-diameter reopening `100·√(A_free / A_lumen)` of the half-disc lumen
+    /// cross-section, worst over the pipe length, now and before the procedure.
+    fn lumen_reopening(&self) -> Lumen {
+        let g = &self.geometry;
+        let grid = &self.grid;
+        let [nx, ny, nz] = grid.dims();
+        let r2 = g.inner_radius_m.powi(2);
+        let flap = self.flap.as_ref().filter(|_| !self.flap_detached());
+        let foff = flap.map(|f| lattice_offset(grid, &f.grid));
+        let mut out = Lumen {
+            now_pct: 100.0,
+            pre_pct: 100.0,
+            worst_x_m: 0.0,
+        };
+        for i in 0..nx {
+            let x = grid.center_of(i, 0, 0).x;
+            if x.abs() > g.half_length_m - grid.voxel_size_m() {
+                continue;
+            }
+            let (mut total, mut free_now, mut free_pre) = (0u64, 0u64, 0u64);
+            for k in 0..nz {
+                for j in 0..ny {
+                    let p = grid.center_of(i, j, k);
+                    if p.z >= 0.0 || p.y * p.y + p.z * p.z >= r2 {
+                        continue;
+                    }
+                    total += 1;
+                    let Some(v) = grid.voxel(i, j, k) else {
+                        continue;
+                    };
+                    if v.origin() == Material::Air {
+                        free_pre += 1;
+                    }
+                    let in_flap = match (flap, foff) {
+                        (Some(f), Some(o)) => {
+                            i >= o[0]
+                                && j >= o[1]
+                                && k >= o[2]
+                                && f.grid.is_occupied(i - o[0], j - o[1], k - o[2])
+                        }
+                        _ => false,
+                    };
+                    if !v.material().is_tissue() && !in_flap {
+                        free_now += 1;
+                    }
+                }
+            }
+            if total == 0 {
+                continue;
+            }
+            let now = 100.0 * (free_now as f64 / total as f64).sqrt();
+            let pre = 100.0 * (free_pre as f64 / total as f64).sqrt();
+            if now < out.now_pct {
+                out.now_pct = now;
+                out.worst_x_m = x;
+            }
+            out.pre_pct = out.pre_pct.min(pre);
+        }
+        out
+    }
+
+    /// (RMSE, mean error, points) of the top charred voxel of each column over the pipe vs
+    /// the goal surface.
+    fn cut_surface_error(
+        &self,
+        goal: &dyn Fn(f64, f64) -> Option<f64>,
+    ) -> Option<(f64, f64, usize)> {
+        let grid = &self.grid;
+        let [nx, ny, nz] = grid.dims();
+        let s = grid.voxel_size_m();
+        let (mut sum2, mut sum, mut n) = (0.0, 0.0, 0usize);
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = grid.center_of(i, j, 0);
+                if self.geometry.trachea_surface_z(c.x, c.y).is_none() {
+                    continue;
+                }
+                let Some(k) = (0..nz).rev().find(|&k| grid.is_occupied(i, j, k)) else {
+                    continue;
+                };
+                if grid.material_at_index(i, j, k) != Material::Char {
+                    continue;
+                }
+                let Some(zg) = goal(c.x, c.y) else {
+                    continue;
+                };
+                let z = grid.origin_m().z + (k + 1) as f64 * s;
+                let e = z - zg;
+                sum2 += e * e;
+                sum += e;
+                n += 1;
+            }
+        }
+        (n > 0).then(|| ((sum2 / n as f64).sqrt(), sum / n as f64, n))
+    }
+}
+
+struct WallCheck {
+    perforated_lines: u64,
+    perforated_area_mm2: f64,
+    min_thickness_m: f64,
+}
+
+struct Lumen {
+    now_pct: f64,
+    pre_pct: f64,
+    worst_x_m: f64,
+}

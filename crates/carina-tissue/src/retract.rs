@@ -1,0 +1,290 @@
+//! Retraction: the gripper peels the severed tissue back about the current cut front.
+//!
+//! Model (a rigid hinge peel): at each retraction the tissue on the flap side of the hinge
+//! plane (through `hinge_point`, normal `flap_direction`, both horizontal) that is no longer
+//! connected — within that half-space, by 6-connectivity through tissue voxels — to anchored
+//! tissue (voxels whose pre-procedure label is base or trachea and which are still in place)
+//! has been severed from the base. It moves out of the main grid into the [`Flap`] component,
+//! joining the tissue severed by earlier cuts, and the whole flap is rotated as one rigid body
+//! by `peel_angle_rad` about the hinge line (through `hinge_point`, along
+//! `flap_direction × ẑ`), so its free end lifts up and back over the cut front and the
+//! freshly cut boundary is exposed to the camera. Each retraction re-hinges the flap at the
+//! given front (the pose is not cumulative). Collisions of the flap with other tissue are
+//! not modelled. The flap is *detached* once none of its voxels is a face neighbour (in the
+//! pre-procedure lattice) of tissue still in the main grid.
+
+use crate::grid::{NEIGHBOURS_6, VoxelGrid, offset};
+use crate::material::{Material, Voxel};
+use crate::model::{Flap, TissueModel};
+use crate::{Result, TissueError};
+use carina_core::Pose;
+use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Where and how far the gripper peels the severed tissue back.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RetractSpec {
+    /// A point on the hinge line: the current cut front (trachea frame, m).
+    pub hinge_point_in_trachea: Point3<f64>,
+    /// Horizontal direction from the hinge into the severed flap (trachea frame; its z
+    /// component is ignored).
+    pub flap_direction_in_trachea: Vector3<f64>,
+    /// Peel angle (rad, 0..=π): how far the flap's free end is lifted about the hinge.
+    pub peel_angle_rad: f64,
+}
+
+/// What a retraction did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RetractReport {
+    /// Voxels newly moved into the flap.
+    pub severed_voxels: u64,
+    /// Tumor newly moved into the flap (mm³, by pre-procedure label).
+    pub severed_tumor_mm3: f64,
+    /// Healthy tissue newly moved into the flap (mm³).
+    pub severed_healthy_mm3: f64,
+    /// Total tissue in the flap now (mm³).
+    pub flap_volume_mm3: f64,
+    /// True when the flap no longer touches tissue in the main grid.
+    pub flap_detached: bool,
+}
+
+/// Marks tissue voxels reachable from anchored voxels (pre-procedure base/trachea still in
+/// place) through tissue, restricted to voxels where `region(i, j, k)` holds.
+pub(crate) fn anchored_mask(
+    grid: &VoxelGrid,
+    region: impl Fn(usize, usize, usize) -> bool,
+) -> Vec<bool> {
+    let [nx, ny, nz] = grid.dims();
+    let plane = nx * ny;
+    let mut seen = vec![false; grid.len()];
+    let mut stack: Vec<usize> = Vec::new();
+    let vox = grid.voxels();
+    for (n, v) in vox.iter().enumerate() {
+        if v.material().is_tissue() && v.origin().is_healthy() {
+            let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
+            if region(i, j, k) {
+                seen[n] = true;
+                stack.push(n);
+            }
+        }
+    }
+    while let Some(n) = stack.pop() {
+        let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
+        let mut visit = |m: usize, a: usize, b: usize, c: usize| {
+            if !seen[m] && vox[m].material().is_tissue() && region(a, b, c) {
+                seen[m] = true;
+                stack.push(m);
+            }
+        };
+        if i > 0 {
+            visit(n - 1, i - 1, j, k);
+        }
+        if i + 1 < nx {
+            visit(n + 1, i + 1, j, k);
+        }
+        if j > 0 {
+            visit(n - nx, i, j - 1, k);
+        }
+        if j + 1 < ny {
+            visit(n + nx, i, j + 1, k);
+        }
+        if k > 0 {
+            visit(n - plane, i, j, k - 1);
+        }
+        if k + 1 < nz {
+            visit(n + plane, i, j, k + 1);
+        }
+    }
+    seen
+}
+
+/// The rigid hinge rotation of a retraction, `trachea_from_component`.
+pub fn hinge_pose(spec: &RetractSpec) -> Option<Pose> {
+    let s = Vector3::new(
+        spec.flap_direction_in_trachea.x,
+        spec.flap_direction_in_trachea.y,
+        0.0,
+    );
+    let axis = Unit::try_new(s.cross(&Vector3::z()), 1e-12)?;
+    let r = UnitQuaternion::from_axis_angle(&axis, spec.peel_angle_rad);
+    let h = spec.hinge_point_in_trachea.coords;
+    Some(Translation3::from(h) * r * Translation3::from(-h))
+}
+
+impl TissueModel {
+    /// Peels the severed tissue back (see the module docs); books the severed tumor on the
+    /// current cut.
+    pub fn retract(&mut self, spec: &RetractSpec) -> Result<RetractReport> {
+        const CTX: &str = "retract";
+        let finite = spec.hinge_point_in_trachea.iter().all(|c| c.is_finite())
+            && spec.flap_direction_in_trachea.iter().all(|c| c.is_finite());
+        if !finite {
+            return Err(TissueError::invalid(
+                CTX,
+                "hinge_point/flap_direction",
+                "must be finite",
+            ));
+        }
+        if !(spec.peel_angle_rad.is_finite()
+            && (0.0..=std::f64::consts::PI).contains(&spec.peel_angle_rad))
+        {
+            return Err(TissueError::invalid(
+                CTX,
+                "peel_angle_rad",
+                "must be in [0, π]",
+            ));
+        }
+        let pose = hinge_pose(spec).ok_or_else(|| {
+            TissueError::invalid(
+                CTX,
+                "flap_direction_in_trachea",
+                "must have a non-zero horizontal part",
+            )
+        })?;
+        self.flush_ablation();
+        let s = Vector3::new(
+            spec.flap_direction_in_trachea.x,
+            spec.flap_direction_in_trachea.y,
+            0.0,
+        )
+        .normalize();
+        let h = spec.hinge_point_in_trachea;
+        let grid = &self.grid;
+        // (centre(i, j, k) − h)·s is affine in (i, j) (s is horizontal).
+        let c0 = (grid.center_of(0, 0, 0) - h).dot(&s);
+        let (ax, ay) = (s.x * grid.voxel_size_m(), s.y * grid.voxel_size_m());
+        let side = |i: usize, j: usize, _k: usize| c0 + i as f64 * ax + j as f64 * ay > 0.0;
+        let anchored = anchored_mask(grid, side);
+        let [nx, ny, nz] = grid.dims();
+        let mut severed: Vec<usize> = Vec::new();
+        let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let n = grid.linear_index(i, j, k);
+                    if !anchored[n] && grid.voxels()[n].material().is_tissue() && side(i, j, k) {
+                        severed.push(n);
+                        for (a, c) in [i, j, k].into_iter().enumerate() {
+                            lo[a] = lo[a].min(c);
+                            hi[a] = hi[a].max(c);
+                        }
+                    }
+                }
+            }
+        }
+        let vv = self.grid.voxel_volume_mm3();
+        let (mut tumor, mut healthy) = (0u64, 0u64);
+        if !severed.is_empty() {
+            let mut flap = self.take_flap_covering(lo, hi);
+            let off = lattice_offset(&self.grid, &flap.grid);
+            for &n in &severed {
+                let v = self.grid.voxels()[n];
+                match v.origin() {
+                    Material::Tumor => tumor += 1,
+                    m if m.is_healthy() => healthy += 1,
+                    _ => {}
+                }
+                let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+                flap.grid.set_voxel(i - off[0], j - off[1], k - off[2], v);
+                self.grid.voxels_mut()[n] = v.moved_out();
+            }
+            self.flap = Some(flap);
+        }
+        if let Some(f) = &mut self.flap {
+            f.trachea_from_component = pose;
+        }
+        self.current_cut().tumor_severed_mm3 += tumor as f64 * vv;
+        let flap_volume_mm3 = self.flap.as_ref().map_or(0.0, |f| {
+            f.grid
+                .voxels()
+                .iter()
+                .filter(|v| v.material().is_tissue())
+                .count() as f64
+                * vv
+        });
+        Ok(RetractReport {
+            severed_voxels: severed.len() as u64,
+            severed_tumor_mm3: tumor as f64 * vv,
+            severed_healthy_mm3: healthy as f64 * vv,
+            flap_volume_mm3,
+            flap_detached: self.flap_detached(),
+        })
+    }
+
+    /// True when a flap exists and none of its tissue voxels touches (face neighbour in the
+    /// pre-procedure lattice) tissue still in the main grid.
+    pub fn flap_detached(&self) -> bool {
+        let Some(f) = &self.flap else {
+            return false;
+        };
+        let off = lattice_offset(&self.grid, &f.grid);
+        let [fx, fy, fz] = f.grid.dims();
+        for k in 0..fz {
+            for j in 0..fy {
+                for i in 0..fx {
+                    if !f.grid.is_occupied(i, j, k) {
+                        continue;
+                    }
+                    let (a, b, c) = (i + off[0], j + off[1], k + off[2]);
+                    let touches = NEIGHBOURS_6.iter().any(|d| {
+                        offset(a, b, c, *d).is_some_and(|[x, y, z]| self.grid.is_occupied(x, y, z))
+                    });
+                    if touches {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The current flap grown to cover main-grid indices `lo..=hi` (a fresh one if none).
+    fn take_flap_covering(&mut self, lo: [usize; 3], hi: [usize; 3]) -> Flap {
+        let s = self.grid.voxel_size_m();
+        let origin = self.grid.origin_m();
+        let (mut lo, mut hi) = (lo, hi);
+        let old = self.flap.take();
+        if let Some(f) = &old {
+            let off = lattice_offset(&self.grid, &f.grid);
+            let d = f.grid.dims();
+            for a in 0..3 {
+                lo[a] = lo[a].min(off[a]);
+                hi[a] = hi[a].max(off[a] + d[a] - 1);
+            }
+        }
+        let dims = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
+        let o = origin + Vector3::new(lo[0] as f64, lo[1] as f64, lo[2] as f64) * s;
+        let mut grid = VoxelGrid::new(dims, o, s);
+        let pose = old
+            .as_ref()
+            .map_or(Pose::identity(), |f| f.trachea_from_component);
+        if let Some(f) = old {
+            let off = lattice_offset(&self.grid, &f.grid);
+            let [fx, fy, fz] = f.grid.dims();
+            for k in 0..fz {
+                for j in 0..fy {
+                    for i in 0..fx {
+                        if let Some(v) = f.grid.voxel(i, j, k).filter(|v| *v != Voxel::AIR) {
+                            grid.set_voxel(
+                                i + off[0] - lo[0],
+                                j + off[1] - lo[1],
+                                k + off[2] - lo[2],
+                                v,
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        Flap {
+            grid,
+            trachea_from_component: pose,
+        }
+    }
+}
+
+/// Index offset of a lattice-aligned sub-grid inside the main grid.
+pub(crate) fn lattice_offset(main: &VoxelGrid, sub: &VoxelGrid) -> [usize; 3] {
+    let d = (sub.origin_m() - main.origin_m()) / main.voxel_size_m();
+    [d.x, d.y, d.z].map(|c| c.round().max(0.0) as usize)
+}
