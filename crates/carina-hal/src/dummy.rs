@@ -91,21 +91,21 @@ impl DummyArm {
     /// Advances the playing motion to the clock's time.
     fn update(&self, st: &mut ArmState) {
         let now = self.clock.now();
-        if let Some(m) = st.motion.as_mut() {
-            if let MotionStatus::Running { .. } = m.status {
-                let t = (now - m.start).as_secs_f64();
-                let duration = m.trajectory.duration_s();
-                if let Some(q) = m.trajectory.sample_positions(t) {
-                    st.q_rad = q;
-                }
-                m.status = if t >= duration {
-                    MotionStatus::Succeeded
-                } else {
-                    MotionStatus::Running {
-                        progress: if duration > 0.0 { t / duration } else { 1.0 },
-                    }
-                };
+        if let Some(m) = st.motion.as_mut()
+            && let MotionStatus::Running { .. } = m.status
+        {
+            let t = (now - m.start).as_secs_f64();
+            let duration = m.trajectory.duration_s();
+            if let Some(q) = m.trajectory.sample_positions(t) {
+                st.q_rad = q;
             }
+            m.status = if t >= duration {
+                MotionStatus::Succeeded
+            } else {
+                MotionStatus::Running {
+                    progress: if duration > 0.0 { t / duration } else { 1.0 },
+                }
+            };
         }
     }
 }
@@ -161,10 +161,10 @@ impl Arm for DummyArm {
         )?;
         let id = MotionId(st.next_id);
         st.next_id += 1;
-        if let Some(old) = st.motion.as_mut() {
-            if !old.status.is_terminal() {
-                old.status = MotionStatus::Stopped;
-            }
+        if let Some(old) = st.motion.as_mut()
+            && !old.status.is_terminal()
+        {
+            old.status = MotionStatus::Stopped;
         }
         st.motion = Some(Motion {
             id,
@@ -187,10 +187,10 @@ impl Arm for DummyArm {
     fn stop(&self) -> Result<()> {
         let mut st = lock(&self.state);
         self.update(&mut st);
-        if let Some(m) = st.motion.as_mut() {
-            if !m.status.is_terminal() {
-                m.status = MotionStatus::Stopped;
-            }
+        if let Some(m) = st.motion.as_mut()
+            && !m.status.is_terminal()
+        {
+            m.status = MotionStatus::Stopped;
         }
         Ok(())
     }

@@ -10,6 +10,7 @@ pub mod dummy;
 pub mod error;
 pub mod guard;
 pub mod safety;
+pub mod sequence;
 pub mod supervisor;
 pub mod traits;
 

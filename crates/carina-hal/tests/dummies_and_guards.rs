@@ -230,3 +230,62 @@ fn scripted_supervisor_rejects_when_exhausted() {
     assert_eq!(s.review_cut(&r), Decision::Approve);
     assert!(matches!(s.review_cut(&r), Decision::Reject { .. }));
 }
+
+#[test]
+fn scripted_cuts_energize_only_during_the_cut_and_stop_on_fault() {
+    use carina_hal::sequence::{CutPlan, Devices, run_scripted_cuts};
+    let clock = Arc::new(ManualClock::new());
+    let a = arm(clock.clone());
+    let c = DummyCautery::new(50.0);
+    let k = CameraIntrinsics {
+        width_px: 2,
+        height_px: 1,
+        fx_px: 1.0,
+        fy_px: 1.0,
+        cx_px: 0.0,
+        cy_px: 0.0,
+    };
+    let cam = DummyCamera::new(
+        RgbdFrame::new(vec![[0; 3]; 2], vec![0.4; 2], k, Pose::identity(), 0.0).unwrap(),
+        clock.clone(),
+    );
+    let plan = CutPlan {
+        reach_in: line([0.0; 3], [0.1, 0.0, 0.0], 1.0),
+        cut: line([0.1, 0.0, 0.0], [0.1, 0.2, 0.0], 2.0),
+        retract: line([0.1, 0.2, 0.0], [0.0; 3], 1.0),
+        power_w: 24.0,
+    };
+    let dev = Devices {
+        arm: &a,
+        cautery: &c,
+        camera: &cam,
+        clock: &*clock,
+    };
+    let mut seen_power = Vec::new();
+    let reports = run_scripted_cuts(
+        dev,
+        &[plan.clone(), plan.clone()],
+        Duration::from_secs(1),
+        |_, _| {
+            seen_power.push(c.power_w().unwrap());
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert_eq!(reports.len(), 2);
+    assert!(
+        (reports[0].energized_s - 2.0).abs() < 0.05,
+        "{}",
+        reports[0].energized_s
+    );
+    assert_eq!(seen_power, vec![0.0, 0.0]);
+    assert!((reports[1].q_cut_end_rad[1] - 0.2).abs() < 1e-9);
+
+    // A cut that does not start where the reach-in ended is refused after the cautery was
+    // switched on: the sequence must switch it off again and return the error.
+    let mut bad = plan;
+    bad.cut = line([0.5, 0.5, 0.0], [0.1, 0.2, 0.0], 2.0);
+    let err = run_scripted_cuts(dev, &[bad], Duration::from_secs(1), |_, _| Ok(())).unwrap_err();
+    assert!(matches!(err, HalError::StartMismatch { .. }), "{err:?}");
+    assert_eq!(c.power_w().unwrap(), 0.0);
+}
