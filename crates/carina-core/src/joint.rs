@@ -173,6 +173,37 @@ impl Trajectory {
         Ok(())
     }
 
+    /// Appends `next` after this trajectory. `next` must start where this one ends (within
+    /// `tolerance_rad`); its first sample is merged with this one's last.
+    pub fn append(&mut self, next: &Trajectory, tolerance_rad: f64) -> Result<()> {
+        let Some(first) = next.points.first() else {
+            return Ok(());
+        };
+        let Some(last) = self.points.last() else {
+            self.points = next.points.clone();
+            return Ok(());
+        };
+        let gap = last
+            .positions_rad
+            .iter()
+            .zip(&first.positions_rad)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if last.positions_rad.len() != first.positions_rad.len() || gap > tolerance_rad {
+            return Err(CoreError::invalid(
+                "Trajectory::append",
+                "points[0]",
+                format!("next trajectory starts {gap:.3e} rad away from the end of this one"),
+            ));
+        }
+        let t0 = last.time_from_start_s - first.time_from_start_s;
+        self.points.extend(next.points.iter().skip(1).map(|p| TrajectoryPoint {
+            time_from_start_s: p.time_from_start_s + t0,
+            ..p.clone()
+        }));
+        Ok(())
+    }
+
     /// Joint positions at time `t_s`, linearly interpolated (clamped to the ends).
     pub fn sample_positions(&self, t_s: f64) -> Option<Vec<f64>> {
         let first = self.points.first()?;
@@ -222,6 +253,21 @@ mod tests {
         assert_eq!(t.sample_positions(0.25).unwrap(), vec![0.25]);
         assert_eq!(t.sample_positions(5.0).unwrap(), vec![1.0]);
         assert_eq!(t.sample_positions(-1.0).unwrap(), vec![0.0]);
+    }
+
+    #[test]
+    fn append_shifts_time_and_checks_continuity() {
+        let mut t = traj();
+        let mut back = traj();
+        back.points.reverse();
+        back.points[0].time_from_start_s = 0.0;
+        back.points[1].time_from_start_s = 2.0;
+        t.append(&back, 1e-9).unwrap();
+        assert_eq!(t.points.len(), 3);
+        assert_eq!(t.duration_s(), 3.0);
+        assert_eq!(t.sample_positions(2.0).unwrap(), vec![0.5]);
+        t.validate(1).unwrap();
+        assert!(t.clone().append(&back, 1e-9).is_err());
     }
 
     #[test]

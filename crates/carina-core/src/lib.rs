@@ -9,6 +9,7 @@ pub mod cloud;
 pub mod error;
 pub mod frame;
 pub mod image;
+pub mod io;
 pub mod joint;
 pub mod kinematics;
 pub mod path;
