@@ -1,0 +1,330 @@
+//! Analytic objects of the cell: boxes (plate, felt, gripper jaws) and capsules (cautery tool).
+//!
+//! Rays are `o + t·d` with `d` not normalized (the renderer scales `d` so that `t` is the depth
+//! along the optical axis); intersections return the smallest `t` in `(t_min, t_max)` where the
+//! ray enters the object from outside. Rays starting inside an object do not hit it.
+
+use crate::surface::Surface;
+use carina_core::Pose;
+use nalgebra::{Matrix3, Point3, Vector3};
+
+/// The shape of an analytic object in its local frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A box centred on the local origin.
+    Box {
+        /// Half extents along local x, y, z (m).
+        half_extents_m: [f64; 3],
+    },
+    /// A capsule along local z from `-half_length_m` to `+half_length_m`.
+    Capsule {
+        /// Half length of the axis segment (m).
+        half_length_m: f64,
+        /// Radius (m).
+        radius_m: f64,
+    },
+}
+
+/// An analytic object placed in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Primitive {
+    /// `world_from_local`.
+    pub world_from_local: Pose,
+    /// Shape.
+    pub shape: Shape,
+    /// What it looks like and which label it gets.
+    pub surface: Surface,
+}
+
+impl Primitive {
+    /// A box of full size `size_m` centred at `world_from_local`.
+    pub fn cuboid(world_from_local: Pose, size_m: [f64; 3], surface: Surface) -> Self {
+        Self {
+            world_from_local,
+            shape: Shape::Box {
+                half_extents_m: [size_m[0] / 2.0, size_m[1] / 2.0, size_m[2] / 2.0],
+            },
+            surface,
+        }
+    }
+
+    /// A capsule between two world points.
+    pub fn capsule_between(
+        a_m: Point3<f64>,
+        b_m: Point3<f64>,
+        radius_m: f64,
+        surface: Surface,
+    ) -> Self {
+        let axis = b_m - a_m;
+        let len = axis.norm();
+        let rot =
+            nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
+                nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+            });
+        let mid = nalgebra::center(&a_m, &b_m);
+        Self {
+            world_from_local: Pose::from_parts(mid.coords.into(), rot),
+            shape: Shape::Capsule {
+                half_length_m: len / 2.0,
+                radius_m,
+            },
+            surface,
+        }
+    }
+
+    /// Checks the shape's sizes are finite and positive; `context` names the object.
+    pub fn validate(&self, context: &str) -> crate::Result<()> {
+        let ok = match self.shape {
+            Shape::Box { half_extents_m } => {
+                half_extents_m.iter().all(|v| v.is_finite() && *v > 0.0)
+            }
+            Shape::Capsule {
+                half_length_m,
+                radius_m,
+            } => {
+                half_length_m.is_finite()
+                    && half_length_m >= 0.0
+                    && radius_m.is_finite()
+                    && radius_m > 0.0
+            }
+        };
+        let t = self.world_from_local.translation.vector;
+        if !ok || !t.iter().all(|v| v.is_finite()) {
+            return Err(crate::CameraError::invalid(
+                context,
+                "shape",
+                "sizes must be finite and > 0 and the pose finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A primitive prepared for f32 ray casting.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CompiledPrimitive {
+    /// `local_from_world` rotation.
+    local_from_world: Matrix3<f32>,
+    /// `world_from_local` rotation.
+    world_from_local: Matrix3<f32>,
+    center: Vector3<f32>,
+    kind: Kind,
+    pub(crate) surface: Surface,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Box {
+        half: Vector3<f32>,
+    },
+    Capsule {
+        a: Vector3<f32>,
+        b: Vector3<f32>,
+        r: f32,
+    },
+}
+
+impl CompiledPrimitive {
+    pub(crate) fn new(p: &Primitive) -> Self {
+        let rot: Matrix3<f32> = p
+            .world_from_local
+            .rotation
+            .to_rotation_matrix()
+            .matrix()
+            .cast();
+        let center: Vector3<f32> = p.world_from_local.translation.vector.cast();
+        let kind = match p.shape {
+            Shape::Box { half_extents_m } => Kind::Box {
+                half: Vector3::new(half_extents_m[0], half_extents_m[1], half_extents_m[2]).cast(),
+            },
+            Shape::Capsule {
+                half_length_m,
+                radius_m,
+            } => {
+                let axis = (p.world_from_local.rotation * Vector3::z()) * half_length_m;
+                let c = p.world_from_local.translation.vector;
+                Kind::Capsule {
+                    a: (c - axis).cast(),
+                    b: (c + axis).cast(),
+                    r: radius_m as f32,
+                }
+            }
+        };
+        Self {
+            local_from_world: rot.transpose(),
+            world_from_local: rot,
+            center,
+            kind,
+            surface: p.surface,
+        }
+    }
+
+    /// World point `p` in the object's local frame (texture coordinates).
+    #[inline]
+    pub(crate) fn local_point(&self, p: &Vector3<f32>) -> Vector3<f32> {
+        self.local_from_world * (p - self.center)
+    }
+
+    /// The 8 world corners of a box bounding the object.
+    pub(crate) fn world_corners(&self) -> [Point3<f64>; 8] {
+        let (center, half): (Vector3<f64>, Vector3<f64>) = match self.kind {
+            Kind::Box { half } => (self.center.cast(), half.cast()),
+            Kind::Capsule { a, b, r } => {
+                let c = (a + b) / 2.0;
+                let h = (b - a).norm() / 2.0 + r;
+                // Local frame of the capsule: z along the axis (the rotation built in `new`).
+                (c.cast(), Vector3::new(r, r, h).cast())
+            }
+        };
+        let rot: Matrix3<f64> = self.world_from_local.cast();
+        let mut out = [Point3::origin(); 8];
+        for (i, o) in out.iter_mut().enumerate() {
+            let l = Vector3::new(
+                if i & 1 != 0 { half.x } else { -half.x },
+                if i & 2 != 0 { half.y } else { -half.y },
+                if i & 4 != 0 { half.z } else { -half.z },
+            );
+            *o = Point3::from(center + rot * l);
+        }
+        out
+    }
+
+    /// Nearest entry `(t, outward normal)` in `(t_min, t_max)`.
+    #[inline]
+    pub(crate) fn intersect(
+        &self,
+        o: &Vector3<f32>,
+        d: &Vector3<f32>,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, Vector3<f32>)> {
+        match self.kind {
+            Kind::Box { half } => {
+                let lo = self.local_from_world * (o - self.center);
+                let ld = self.local_from_world * d;
+                let (mut t_near, mut t_far, mut axis) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
+                for a in 0..3 {
+                    let inv = 1.0 / ld[a];
+                    let t1 = (-half[a] - lo[a]) * inv;
+                    let t2 = (half[a] - lo[a]) * inv;
+                    let (n, f) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+                    if n > t_near {
+                        t_near = n;
+                        axis = a;
+                    }
+                    t_far = t_far.min(f);
+                }
+                if !(t_near <= t_far && t_near > t_min && t_near < t_max) {
+                    return None;
+                }
+                let mut n = Vector3::zeros();
+                n[axis] = if ld[axis] > 0.0 { -1.0 } else { 1.0 };
+                Some((t_near, self.world_from_local * n))
+            }
+            Kind::Capsule { a, b, r } => capsule(o, d, &a, &b, r, t_min, t_max),
+        }
+    }
+}
+
+#[inline]
+fn capsule(
+    o: &Vector3<f32>,
+    d: &Vector3<f32>,
+    a: &Vector3<f32>,
+    b: &Vector3<f32>,
+    r: f32,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, Vector3<f32>)> {
+    let ba = b - a;
+    let oa = o - a;
+    let baba = ba.dot(&ba);
+    let bard = ba.dot(d);
+    let baoa = ba.dot(&oa);
+    let rdoa = d.dot(&oa);
+    let oaoa = oa.dot(&oa);
+    let rdrd = d.dot(d);
+    let qa = baba * rdrd - bard * bard;
+    let qb = baba * rdoa - baoa * bard;
+    let qc = baba * oaoa - baoa * baoa - r * r * baba;
+    let h = qb * qb - qa * qc;
+    if h < 0.0 {
+        return None;
+    }
+    if qa > 1e-12 {
+        let t = (-qb - h.sqrt()) / qa;
+        let y = baoa + t * bard;
+        if y > 0.0 && y < baba {
+            if t > t_min && t < t_max {
+                let p = o + d * t;
+                let n = (p - a - ba * (y / baba)) / r;
+                return Some((t, n));
+            }
+            return None;
+        }
+    }
+    // End caps: spheres at a and b; take the nearer valid one.
+    let mut best: Option<(f32, Vector3<f32>)> = None;
+    for c in [a, b] {
+        let oc = o - c;
+        let hb = d.dot(&oc);
+        let hc = oc.dot(&oc) - r * r;
+        let hh = hb * hb - rdrd * hc;
+        if hh >= 0.0 {
+            let t = (-hb - hh.sqrt()) / rdrd;
+            if t > t_min && t < t_max && best.is_none_or(|(bt, _)| t < bt) {
+                best = Some((t, (o + d * t - c) / r));
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carina_core::pose::pose_from_xyz_rpy;
+
+    #[test]
+    fn box_and_capsule_hits() {
+        let b = CompiledPrimitive::new(&Primitive::cuboid(
+            pose_from_xyz_rpy([0.0, 0.0, -0.01], [0.0, 0.0, 0.3]),
+            [0.2, 0.2, 0.02],
+            Surface::Plate,
+        ));
+        let o = Vector3::new(0.01, 0.02, 0.5);
+        let d = Vector3::new(0.0, 0.0, -1.0);
+        let (t, n) = b.intersect(&o, &d, 0.0, 10.0).unwrap();
+        assert!((t - 0.5).abs() < 1e-6 && (n.z - 1.0).abs() < 1e-6);
+        // Starting inside: no hit.
+        assert!(
+            b.intersect(&Vector3::new(0.0, 0.0, -0.01), &d, 0.0, 10.0)
+                .is_none()
+        );
+        let c = CompiledPrimitive::new(&Primitive::capsule_between(
+            Point3::new(-0.1, 0.0, 0.1),
+            Point3::new(0.1, 0.0, 0.1),
+            0.01,
+            Surface::Tool,
+        ));
+        // y = 0.02 > r: misses the body.
+        assert!(c.intersect(&o, &d, 0.0, 10.0).is_none());
+        let (t0, n0) = c
+            .intersect(&Vector3::new(0.0, 0.0, 0.5), &d, 0.0, 10.0)
+            .unwrap();
+        assert!(
+            (t0 - 0.39).abs() < 1e-5 && (n0.z - 1.0).abs() < 1e-4,
+            "{t0}"
+        );
+        // End cap from the side.
+        let (tc, _) = c
+            .intersect(
+                &Vector3::new(0.5, 0.0, 0.1),
+                &Vector3::new(-1.0, 0.0, 0.0),
+                0.0,
+                10.0,
+            )
+            .unwrap();
+        assert!((tc - 0.39).abs() < 1e-5, "{tc}");
+    }
+}

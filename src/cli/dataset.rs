@@ -1,0 +1,97 @@
+//! `carina dataset …`: labeled synthetic datasets and trachea point clouds.
+
+use anyhow::{Context, Result};
+use carina_camera::dataset::{DatasetSpec, clouds, generate};
+use carina_core::scene::Scene;
+use clap::Subcommand;
+use std::path::PathBuf;
+
+/// Arguments of `carina dataset`.
+#[derive(Debug, clap::Args)]
+pub struct DatasetArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: DatasetCommand,
+}
+
+/// Dataset subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Render labeled snapshots of seeded random tissue models at random mid-procedure states
+    /// (0–5 cuts with char, retraction, gripper and tool in view): colour, depth, label and
+    /// mask PNGs and a COCO `coco.json`.
+    Generate {
+        /// Number of snapshots.
+        #[arg(long)]
+        scenes: usize,
+        /// Master seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Resolution mode (`full`, `2x2`, `4x4`).
+        #[arg(long, default_value = "4x4")]
+        resolution: String,
+        /// Scene whose cell (UR5, camera mount, sensor model, cautery) is used.
+        #[arg(long, default_value = "scenes/model_1.toml")]
+        template: PathBuf,
+    },
+    /// Capture each scene at home (sensor noise on) and write its trachea-labelled points in
+    /// the world frame as `<out>/<scene name>_trachea.pcd`.
+    TracheaClouds {
+        /// Scene files.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Capture seed (default: each scene's seed).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+}
+
+/// Runs a dataset subcommand.
+pub fn run(args: &DatasetArgs) -> Result<()> {
+    match &args.command {
+        DatasetCommand::Generate {
+            scenes,
+            seed,
+            out,
+            resolution,
+            template,
+        } => {
+            let template = Scene::load(template).context("loading the template scene")?;
+            let spec = DatasetSpec {
+                scenes: *scenes,
+                seed: *seed,
+                resolution: carina_camera::zivid::parse_resolution(resolution)?,
+                out: out.clone(),
+                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let summary = generate(&spec, &template, &mut |done, total| {
+                eprint!("\rrendered {done}/{total}")
+            })?;
+            eprintln!();
+            eprintln!(
+                "{} images, annotations per class (trachea, tumor, char, gripper, tool): {:?}, {} camera poses fell back to home",
+                summary.images,
+                &summary.annotations_per_class[1..],
+                summary.ik_fallbacks
+            );
+            println!("{}", out.join("coco.json").display());
+            Ok(())
+        }
+        DatasetCommand::TracheaClouds { scenes, out, seed } => {
+            for path in scenes {
+                let scene = Scene::load(path)?;
+                let cloud = clouds::trachea_cloud(&scene, seed.unwrap_or(scene.seed), 2)?;
+                let file = out.join(format!("{}_trachea.pcd", scene.name));
+                clouds::write_cloud(&file, &cloud)?;
+                eprintln!("{}: {} trachea points", file.display(), cloud.len());
+            }
+            Ok(())
+        }
+    }
+}
