@@ -39,6 +39,7 @@ oracle: $(STAMP)
 	  $(CARGO) run -q -p carina-kinematics --example ik_dump -- $$arm 2000 > target/oracle/$$arm.txt && \
 	  $(PY) crates/carina-kinematics/tests/oracle_ur_analytic_ik.py $$arm target/oracle/$$arm.txt || exit 1; \
 	done
+	$(CARGO) test -q -p carina-ur --test ur_rtde_oracle -- --ignored
 
 bench:
 	$(CARGO) bench --workspace

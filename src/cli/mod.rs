@@ -1,8 +1,12 @@
 //! Command-line parsing and dispatch. Each subcommand lives in its own module.
 
+pub mod capture;
+pub mod dataset;
 pub mod fit_study;
+pub mod hw;
 pub mod robot;
 pub mod scene;
+pub mod scripted;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +32,15 @@ pub enum Command {
     /// Surface-model study: fit every polyMN model to trachea clouds, Pareto front of
     /// (fit time, RMSE), CSV + SVG plot, and the chosen model.
     FitStudy(fit_study::FitStudyArgs),
+    /// Render one synthetic RGBD snapshot of a scene (PNG, 16-bit depth, PCD, PLY, JSON).
+    Capture(capture::CaptureArgs),
+    /// Labeled synthetic datasets (COCO boxes + PNG masks) of random tissue models.
+    Dataset(dataset::DatasetArgs),
+    /// Real hardware: connect to the UR10e and UR5 and report, without moving anything.
+    Hw(hw::HwArgs),
+    /// Open-loop scripted resection on the simulated cell: cuts planned on the ground-truth
+    /// trachea surface, executed through the hal traits; writes summary.json and cycles.csv.
+    Scripted(scripted::ScriptedArgs),
 }
 
 /// Parses the command line, runs it, and turns errors into a message and exit code 1.
@@ -37,6 +50,10 @@ pub fn main() -> ExitCode {
         Command::Scene(c) => scene::run(c),
         Command::Robot(c) => robot::run(c),
         Command::FitStudy(a) => fit_study::run(a),
+        Command::Capture(a) => capture::run(a),
+        Command::Dataset(a) => dataset::run(a),
+        Command::Hw(a) => hw::run(a),
+        Command::Scripted(a) => scripted::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,225 @@
+//! A fake UR controller for tests, on loopback only: RTDE (30004), the dashboard (29999) and
+//! the script port (30002), backed by a kinematic model ([`sim::Sim`]) that runs Carina's
+//! control-program protocol. Programs that do not carry Carina's header are refused.
+//!
+//! Bind to `127.0.0.1` with port 0 for parallel tests; bind to another `127.0.0.x` with the
+//! standard ports for clients whose ports are fixed (`ur_rtde`). Every thread ends when the
+//! [`FakeController`] is dropped. Fault injection: [`FakeController::safety_stop`],
+//! [`FakeController::drop_connections`], [`FakeController::stall_outputs`],
+//! [`FakeController::inject_rtde_bytes`], [`FakeConfig::missing_fields`].
+
+mod sessions;
+pub mod sim;
+
+use crate::rtde::client::ControllerVersion;
+use crate::{Result, UrError};
+use carina_core::ForwardKinematics;
+use sim::Sim;
+use std::collections::BTreeMap;
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How to start a fake controller.
+#[derive(Clone)]
+pub struct FakeConfig {
+    /// Loopback address to bind (anything else is refused).
+    pub ip: IpAddr,
+    /// RTDE port (0 = ephemeral).
+    pub rtde_port: u16,
+    /// Dashboard port (0 = ephemeral).
+    pub dashboard_port: u16,
+    /// Script port (0 = ephemeral).
+    pub script_port: u16,
+    /// Initial joints (rad).
+    pub initial_q: [f64; 6],
+    /// Joint speed limits (rad/s).
+    pub max_qd: [f64; 6],
+    /// Forward kinematics for `actual_TCP_pose`.
+    pub kinematics: Option<Arc<dyn ForwardKinematics>>,
+    /// Controller version reported over RTDE.
+    pub version: ControllerVersion,
+    /// Field names this controller answers `NOT_FOUND` for (fault injection).
+    pub missing_fields: Vec<String>,
+    /// Simulation step (s); the controller's 500 Hz.
+    pub step_s: f64,
+}
+
+impl Default for FakeConfig {
+    fn default() -> Self {
+        Self {
+            ip: IpAddr::V4(Ipv4Addr::LOCALHOST),
+            rtde_port: 0,
+            dashboard_port: 0,
+            script_port: 0,
+            initial_q: [0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, 0.0],
+            max_qd: [2.0 * PI / 3.0, 2.0 * PI / 3.0, PI, PI, PI, PI],
+            kinematics: None,
+            version: ControllerVersion {
+                major: 5,
+                minor: 11,
+                bugfix: 1,
+                build: 108318,
+            },
+            missing_fields: Vec::new(),
+            step_s: 0.002,
+        }
+    }
+}
+
+pub(crate) struct Ctl {
+    pub(crate) sim: Mutex<Sim>,
+    pub(crate) cfg: FakeConfig,
+    pub(crate) stop: AtomicBool,
+    /// Sessions compare against this to learn they must drop.
+    pub(crate) epoch: AtomicU64,
+    pub(crate) stall_until: Mutex<Option<Instant>>,
+    pub(crate) inject: Mutex<Vec<Vec<u8>>>,
+    /// Input fields claimed by an RTDE session (`IN_USE` for others).
+    pub(crate) claimed: Mutex<BTreeMap<String, u64>>,
+    pub(crate) next_session: AtomicU64,
+}
+
+impl Ctl {
+    pub(crate) fn sim(&self) -> MutexGuard<'_, Sim> {
+        self.sim.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    pub(crate) fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// A running fake controller.
+pub struct FakeController {
+    ctl: Arc<Ctl>,
+    rtde: SocketAddr,
+    dashboard: SocketAddr,
+    script: SocketAddr,
+    threads: Vec<JoinHandle<()>>,
+}
+
+fn bind(ip: IpAddr, port: u16, what: &str) -> Result<TcpListener> {
+    let l = TcpListener::bind(SocketAddr::new(ip, port))
+        .map_err(|e| UrError::io(format!("fake {what}: bind {ip}:{port}"), e))?;
+    l.set_nonblocking(true)
+        .map_err(|e| UrError::io(format!("fake {what}: nonblocking"), e))?;
+    Ok(l)
+}
+
+impl FakeController {
+    /// Binds the three ports and starts the controller.
+    pub fn start(cfg: FakeConfig) -> Result<Self> {
+        if !cfg.ip.is_loopback() {
+            return Err(UrError::Refused(format!(
+                "the fake controller binds loopback addresses only, not {}",
+                cfg.ip
+            )));
+        }
+        let lr = bind(cfg.ip, cfg.rtde_port, "rtde")?;
+        let ld = bind(cfg.ip, cfg.dashboard_port, "dashboard")?;
+        let ls = bind(cfg.ip, cfg.script_port, "script")?;
+        let addr = |l: &TcpListener| {
+            l.local_addr()
+                .map_err(|e| UrError::io("fake: local address", e))
+        };
+        let (rtde, dashboard, script) = (addr(&lr)?, addr(&ld)?, addr(&ls)?);
+        let ctl = Arc::new(Ctl {
+            sim: Mutex::new(Sim::new(cfg.initial_q, cfg.max_qd, cfg.kinematics.clone())),
+            cfg,
+            stop: AtomicBool::new(false),
+            epoch: AtomicU64::new(0),
+            stall_until: Mutex::new(None),
+            inject: Mutex::new(Vec::new()),
+            claimed: Mutex::new(BTreeMap::new()),
+            next_session: AtomicU64::new(1),
+        });
+        let mut threads = Vec::new();
+        let c = Arc::clone(&ctl);
+        threads.push(std::thread::spawn(move || sessions::step_loop(c)));
+        for (l, kind) in [
+            (lr, sessions::Kind::Rtde),
+            (ld, sessions::Kind::Dashboard),
+            (ls, sessions::Kind::Script),
+        ] {
+            let c = Arc::clone(&ctl);
+            threads.push(std::thread::spawn(move || {
+                sessions::accept_loop(c, l, kind)
+            }));
+        }
+        Ok(Self {
+            ctl,
+            rtde,
+            dashboard,
+            script,
+            threads,
+        })
+    }
+
+    /// RTDE endpoint.
+    pub fn rtde_addr(&self) -> SocketAddr {
+        self.rtde
+    }
+    /// Dashboard endpoint.
+    pub fn dashboard_addr(&self) -> SocketAddr {
+        self.dashboard
+    }
+    /// Script endpoint.
+    pub fn script_addr(&self) -> SocketAddr {
+        self.script
+    }
+
+    /// Runs `f` on the simulated robot (read its state, or change it).
+    pub fn with_sim<T>(&self, f: impl FnOnce(&mut Sim) -> T) -> T {
+        f(&mut self.ctl.sim())
+    }
+
+    /// Joint positions now.
+    pub fn q(&self) -> [f64; 6] {
+        self.ctl.sim().q
+    }
+
+    /// Digital output bits now (standard 0–7, configurable 8–15).
+    pub fn digital_outputs(&self) -> u16 {
+        self.ctl.sim().digital_out
+    }
+
+    /// Raises a protective stop (`sim::SAFETY_PROTECTIVE_STOP`) or safeguard stop.
+    pub fn safety_stop(&self, mode: i32) {
+        self.ctl.sim().safety_stop(mode);
+    }
+
+    /// Closes every open connection (new ones are accepted).
+    pub fn drop_connections(&self) {
+        self.ctl.epoch.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// Stops sending RTDE data packages for `d` (connections stay open).
+    pub fn stall_outputs(&self, d: Duration) {
+        *self
+            .ctl
+            .stall_until
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = Some(Instant::now() + d);
+    }
+
+    /// Writes raw bytes into every RTDE session's output stream (malformed packets).
+    pub fn inject_rtde_bytes(&self, bytes: Vec<u8>) {
+        self.ctl
+            .inject
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(bytes);
+    }
+}
+
+impl Drop for FakeController {
+    fn drop(&mut self) {
+        self.ctl.stop.store(true, Ordering::SeqCst);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! One connected UR controller: RTDE state stream, command writer, trajectory streaming,
+//! host-side fault detection, and the control program's lifecycle.
+//!
+//! Two threads run per robot. The reader keeps the newest state packet. The writer sends the
+//! input recipe every `command_period` (heartbeat, servo target, digital outputs) and checks,
+//! before every packet, that state packets are fresh, the safety mode is normal, the robot
+//! runs and the control program plays. On any fault it switches the owned digital outputs
+//! low, commands `stopj`, marks the motion faulted and latches the fault: later motions are
+//! refused until a new connection is made. Both threads end when the robot is dropped.
+
+mod link;
+pub mod state;
+
+pub use link::{LinkConfig, Motion, UrRobot};
+pub use state::RobotState;
+
+use crate::dashboard::DashboardClient;
+use crate::rtde::client::{ControllerVersion, RtdeClient};
+use crate::{Result, UrError};
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// What `carina hw check` prints for one robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotReport {
+    /// PolyScope version line from the dashboard.
+    pub polyscope_version: String,
+    /// RTDE controller version.
+    pub controller_version: ControllerVersion,
+    /// Dashboard robot mode.
+    pub robot_mode: String,
+    /// Dashboard safety status.
+    pub safety_status: String,
+    /// Whether a program runs.
+    pub program_running: bool,
+    /// One RTDE state sample.
+    pub state: RobotState,
+}
+
+/// Reads versions, modes and one state sample without writing any input or moving anything.
+pub fn inspect(rtde: SocketAddr, dashboard: SocketAddr, timeout: Duration) -> Result<RobotReport> {
+    let mut db = DashboardClient::connect(dashboard, timeout)?;
+    let polyscope_version = db.polyscope_version()?;
+    let robot_mode = db.robot_mode()?;
+    let safety_status = db.safety_status()?;
+    let program_running = db.running()?;
+    let mut c = RtdeClient::connect(rtde, timeout)?;
+    c.negotiate_protocol_version()?;
+    let controller_version = c.controller_version()?;
+    let recipe = c.setup_outputs(state::OUTPUT_FIELDS, 125.0)?;
+    c.start()?;
+    let values = c.receive(&recipe)?;
+    let state = RobotState::from_values(&recipe, &values)?;
+    let _ = c.pause();
+    if !state.is_finite() {
+        return Err(UrError::Protocol("non-finite joint state".into()));
+    }
+    Ok(RobotReport {
+        polyscope_version,
+        controller_version,
+        robot_mode,
+        safety_status,
+        program_running,
+        state,
+    })
+}

@@ -1,0 +1,81 @@
+//! Shared helpers of the integration tests: a fake controller with the UR10e model and a link.
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use carina_kinematics::Arm as KinArm;
+use carina_ur::cell::ur10e_limits;
+use carina_ur::config::{DigitalOutput, OutputKind};
+use carina_ur::fake::{FakeConfig, FakeController};
+use carina_ur::robot::{LinkConfig, UrRobot};
+use std::f64::consts::FRAC_PI_2;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub const CAUTERY: DigitalOutput = DigitalOutput {
+    kind: OutputKind::Standard,
+    index: 0,
+};
+pub const GRIPPER: DigitalOutput = DigitalOutput {
+    kind: OutputKind::Standard,
+    index: 1,
+};
+pub const HOME: [f64; 6] = [0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, 0.0];
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+pub fn ur10e_kinematics() -> Arc<KinArm> {
+    let r = repo();
+    Arc::new(
+        KinArm::ur10e_from_urdf(
+            r.join("urdf/ur10e.urdf"),
+            Some(&r.join("urdf/cautery_tool.urdf")),
+        )
+        .expect("ur10e urdf"),
+    )
+}
+
+pub fn fake() -> FakeController {
+    fake_with(FakeConfig::default())
+}
+
+pub fn fake_with(mut cfg: FakeConfig) -> FakeController {
+    if cfg.kinematics.is_none() {
+        cfg.kinematics = Some(ur10e_kinematics());
+    }
+    cfg.initial_q = HOME;
+    FakeController::start(cfg).expect("fake controller")
+}
+
+pub fn link(f: &FakeController) -> LinkConfig {
+    let mut l = LinkConfig::new(
+        "ur10e",
+        f.rtde_addr(),
+        f.dashboard_addr(),
+        f.script_addr(),
+        ur10e_limits(),
+        CAUTERY,
+    );
+    l.owned_outputs = vec![CAUTERY, GRIPPER];
+    // Lenient for a loaded 2-core test machine; the fault tests stay well past these.
+    l.state_timeout = Duration::from_millis(250);
+    l.watchdog = Duration::from_millis(250);
+    l
+}
+
+pub fn robot(f: &FakeController) -> Arc<UrRobot> {
+    Arc::new(UrRobot::connect(link(f)).expect("connect"))
+}
+
+/// Polls `f` until true or the timeout; returns whether it became true.
+pub fn wait_until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    f()
+}
