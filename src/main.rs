@@ -1,6 +1,7 @@
 //! `carina`: the command-line front end of the Carina digital twin.
 
 mod cli;
+mod scripted;
 
 fn main() -> std::process::ExitCode {
     cli::main()

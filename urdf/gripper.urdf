@@ -2,8 +2,9 @@
 <!-- Small passive gripper on a prismatic stage (Carina): it holds the tumor and retracts it to
      tension the tissue. Root link `gripper_base` (the rail, fixed in the cell); the carriage
      slides along +x (`gripper_stage_joint`, 0 … 40 mm: 0 = gripping position, +x = retracting);
-     the carriage overhangs the rail's −x end, where two box jaws (8 mm apart) hang down past the
-     rail; `grip_point` is the centre between the jaw tips. -->
+     the carriage reaches past the rail's −x end to the jaws' outer face (no overhang beyond the
+     jaws, so a tool can cut right next to them), where two box jaws (8 mm apart) hang down past
+     the rail; `grip_point` is the centre between the jaw tips. -->
 <robot name="gripper">
   <material name="rail_grey"><color rgba="0.45 0.45 0.48 1"/></material>
   <material name="jaw_white"><color rgba="0.92 0.92 0.90 1"/></material>
@@ -27,18 +28,18 @@
 
   <link name="gripper_carriage">
     <inertial>
-      <origin xyz="-0.0125 0 0.025" rpy="0 0 0"/>
+      <origin xyz="-0.01025 0 0.025" rpy="0 0 0"/>
       <mass value="0.05"/>
       <inertia ixx="3.5e-06" ixy="0" ixz="0" iyy="3.5e-06" iyz="0" izz="5.0e-06"/>
     </inertial>
     <visual>
-      <origin xyz="-0.0125 0 0.025" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.025 0.01"/></geometry>
+      <origin xyz="-0.01025 0 0.025" rpy="0 0 0"/>
+      <geometry><box size="0.0455 0.025 0.01"/></geometry>
       <material name="rail_grey"/>
     </visual>
     <collision>
-      <origin xyz="-0.0125 0 0.025" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.025 0.01"/></geometry>
+      <origin xyz="-0.01025 0 0.025" rpy="0 0 0"/>
+      <geometry><box size="0.0455 0.025 0.01"/></geometry>
     </collision>
   </link>
   <joint name="gripper_stage_joint" type="prismatic">

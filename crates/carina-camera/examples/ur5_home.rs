@@ -1,6 +1,8 @@
 //! Computes UR5 joints that put the camera straight above the tissue (the scenes' home pose).
 //!
-//! `cargo run -p carina-camera --example ur5_home -- scenes/model_1.toml [distance_m] [yaw_rad]`
+//! `cargo run -p carina-camera --example ur5_home -- scenes/model_1.toml [distance_m] [yaw_rad]
+//! [tilt_rad azimuth_rad]`: with a tilt, the camera stands off the vertical by `tilt_rad`
+//! toward the horizontal direction `azimuth_rad`, still looking at the tissue origin.
 
 use anyhow::Context;
 use carina_camera::{CameraMount, looking_down};
@@ -17,7 +19,17 @@ fn main() -> anyhow::Result<()> {
     let scene = Scene::load(path)?;
     let mount = CameraMount::from_scene(&scene)?;
     let target = scene.tissue.pose.to_pose() * Point3::origin();
-    let want = looking_down(target, distance, yaw)?;
+    let tilt: f64 = args.get(3).map_or(Ok(0.0), |s| s.parse())?;
+    let azimuth: f64 = args.get(4).map_or(Ok(0.0), |s| s.parse())?;
+    let down = looking_down(target, distance, yaw)?;
+    // Swing the camera about the target: rotate about the horizontal axis perpendicular to
+    // the azimuth direction by the tilt.
+    let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(-azimuth.sin(), azimuth.cos(), 0.0));
+    let swing = nalgebra::UnitQuaternion::from_axis_angle(&axis, tilt);
+    let about_target = nalgebra::Translation3::from(target.coords)
+        * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), swing)
+        * nalgebra::Translation3::from(-target.coords);
+    let want = about_target * down;
     let q = mount.ik_for_camera(&want, &scene.robots.ur5.home_q_rad)?;
     let got = mount.world_from_camera(&q);
     let (dt, dr) = carina_core::pose::pose_distance(&want, &got);
