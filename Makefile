@@ -6,13 +6,24 @@ VENV  ?= .venv
 PY    := $(VENV)/bin/python
 SCENE ?= scenes/model_1.toml
 
-.PHONY: test trial lint venv oracle bench help
+.PHONY: test trial trials lint venv oracle bench fit-study help
 
 help:
 	@echo "make trial   - run the main job on $(SCENE)"
 	@echo "make test    - run the whole test suite (what CI runs)"
 	@echo "make lint    - rustfmt + clippy -D warnings"
 	@echo "make bench   - criterion benchmarks"
+
+# The main job: a scripted six-cut resection on the simulated cell (see README).
+trial:
+	$(CARGO) run --release -p carina -- scripted $(SCENE) --captures
+
+# The same on all five shipped models.
+trials:
+	for s in scenes/model_*.toml; do $(CARGO) run --release -q -p carina -- scripted $$s || exit 1; done
+
+fit-study:
+	$(CARGO) run --release -q -p carina -- fit-study datasets/trachea_clouds
 
 test:
 	$(CARGO) test --workspace
@@ -41,5 +52,5 @@ oracle: $(STAMP)
 	done
 	$(CARGO) test -q -p carina-ur --test ur_rtde_oracle -- --ignored
 
-bench:
+bench: $(STAMP)
 	$(CARGO) bench --workspace

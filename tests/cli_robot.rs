@@ -30,12 +30,26 @@ fn fk_then_ik_recovers_the_joints() {
         ik.extend(q);
         let o = carina(&ik);
         let out = stdout(&o);
-        assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
-        let best = out.lines().find(|l| l.starts_with('*') && l.contains("fk error")).expect("a starred solution");
-        let got: Vec<f64> = best[1..].split_whitespace().take(6).map(|x| x.parse().unwrap()).collect();
+        assert!(
+            o.status.success(),
+            "{out}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let best = out
+            .lines()
+            .find(|l| l.starts_with('*') && l.contains("fk error"))
+            .expect("a starred solution");
+        let got: Vec<f64> = best[1..]
+            .split_whitespace()
+            .take(6)
+            .map(|x| x.parse().unwrap())
+            .collect();
         for (g, w) in got.iter().zip(q) {
             // fk prints 9 decimals, so the round trip is good to about 1e-8.
-            assert!((g - w.parse::<f64>().unwrap()).abs() < 1e-6, "{arm}: {got:?} vs {q:?}\n{out}");
+            assert!(
+                (g - w.parse::<f64>().unwrap()).abs() < 1e-6,
+                "{arm}: {got:?} vs {q:?}\n{out}"
+            );
         }
     }
 }
@@ -45,7 +59,10 @@ fn unreachable_pose_is_an_error_not_a_panic() {
     let o = carina(&["robot", "ik", "--arm", "ur5", "5", "0", "0", "0", "0", "0"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("unreachable") || err.contains("no solution"), "{err}");
+    assert!(
+        err.contains("unreachable") || err.contains("no solution"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -57,7 +74,9 @@ fn wrong_joint_count_is_refused() {
 
 #[test]
 fn joints_outside_limits_are_refused() {
-    let o = carina(&["robot", "fk", "--arm", "ur10e", "0", "0", "4.0", "0", "0", "0"]);
+    let o = carina(&[
+        "robot", "fk", "--arm", "ur10e", "0", "0", "4.0", "0", "0", "0",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("elbow_joint"), "{err}");

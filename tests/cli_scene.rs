@@ -12,17 +12,26 @@ fn carina(args: &[&str]) -> Output {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
 }
 
 #[test]
 fn all_shipped_scenes_check_ok() {
     let files: Vec<String> = (1..=5).map(|i| format!("scenes/model_{i}.toml")).collect();
-    let args: Vec<&str> = ["scene", "check"].into_iter().chain(files.iter().map(String::as_str)).collect();
+    let args: Vec<&str> = ["scene", "check"]
+        .into_iter()
+        .chain(files.iter().map(String::as_str))
+        .collect();
     let o = carina(&args);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
@@ -47,11 +56,31 @@ fn variant(tag: &str, from: &str, to: &str) -> tempfile::TempPath {
 #[test]
 fn bad_scenes_fail_naming_file_and_field() {
     let cases = [
-        ("unknown", "seed = 1\n", "seed = 1\ncolour = \"red\"\n", "colour"),
+        (
+            "unknown",
+            "seed = 1\n",
+            "seed = 1\ncolour = \"red\"\n",
+            "colour",
+        ),
         ("type", "cuts = 6", "cuts = \"six\"", "planner.cuts"),
-        ("range", "wall_thickness_m = 0.0025", "wall_thickness_m = -0.0025", "tissue.trachea.wall_thickness_m"),
-        ("urdf", "../urdf/ur5.urdf", "../urdf/no_such_arm.urdf", "robots.ur5.urdf"),
-        ("mode", "resolution = \"2x2\"", "resolution = \"8x8\"", "camera.resolution"),
+        (
+            "range",
+            "wall_thickness_m = 0.0025",
+            "wall_thickness_m = -0.0025",
+            "tissue.trachea.wall_thickness_m",
+        ),
+        (
+            "urdf",
+            "../urdf/ur5.urdf",
+            "../urdf/no_such_arm.urdf",
+            "robots.ur5.urdf",
+        ),
+        (
+            "mode",
+            "resolution = \"2x2\"",
+            "resolution = \"8x8\"",
+            "camera.resolution",
+        ),
     ];
     for (tag, from, to, field) in cases {
         let path = variant(tag, from, to);
@@ -60,8 +89,14 @@ fn bad_scenes_fail_naming_file_and_field() {
         let t = text(&o);
         assert!(!o.status.success(), "{tag}: expected failure: {t}");
         assert!(t.contains(field), "{tag}: expected field `{field}` in: {t}");
-        assert!(t.contains(path.file_name().unwrap().to_str().unwrap()), "{tag}: expected file name in: {t}");
-        assert!(t.contains("ok    model_2"), "{tag}: the good file is still reported: {t}");
+        assert!(
+            t.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{tag}: expected file name in: {t}"
+        );
+        assert!(
+            t.contains("ok    model_2"),
+            "{tag}: the good file is still reported: {t}"
+        );
         assert!(!t.contains("panicked"), "{t}");
     }
 }
@@ -71,7 +106,10 @@ fn missing_scene_file_is_named() {
     let o = carina(&["scene", "check", "scenes/does_not_exist.toml"]);
     let t = text(&o);
     assert!(!o.status.success());
-    assert!(t.contains("does_not_exist.toml") && t.contains("cannot read"), "{t}");
+    assert!(
+        t.contains("does_not_exist.toml") && t.contains("cannot read"),
+        "{t}"
+    );
 }
 
 #[test]

@@ -13,7 +13,13 @@ const BACKEND_FREE: &[&str] = &[
     "carina-planner",
     "carina-workflow",
 ];
-const FORBIDDEN: &[&str] = &["rapier3d", "rapier3d-urdf", "parry3d", "carina-sim", "carina-ur"];
+const FORBIDDEN: &[&str] = &[
+    "rapier3d",
+    "rapier3d-urdf",
+    "parry3d",
+    "carina-sim",
+    "carina-ur",
+];
 
 fn cargo() -> Command {
     Command::new(env!("CARGO"))
@@ -25,7 +31,11 @@ fn workspace_members() -> Vec<String> {
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");
-    assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo metadata failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
     v["packages"]
         .as_array()
@@ -37,11 +47,25 @@ fn workspace_members() -> Vec<String> {
 
 fn dependency_names(package: &str) -> Vec<String> {
     let out = cargo()
-        .args(["tree", "-p", package, "-e", "normal,build", "--prefix", "none", "--format", "{p}"])
+        .args([
+            "tree",
+            "-p",
+            package,
+            "-e",
+            "normal,build",
+            "--prefix",
+            "none",
+            "--format",
+            "{p}",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo tree runs");
-    assert!(out.status.success(), "cargo tree -p {package} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo tree -p {package} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .filter_map(|l| l.split_whitespace().next().map(str::to_string))
@@ -51,21 +75,39 @@ fn dependency_names(package: &str) -> Vec<String> {
 #[test]
 fn workflow_side_crates_never_depend_on_backends() {
     let members = workspace_members();
-    let checked: Vec<&str> = BACKEND_FREE.iter().copied().filter(|c| members.iter().any(|m| m == c)).collect();
-    assert!(checked.contains(&"carina-hal") && checked.contains(&"carina-core"), "core crates missing: {members:?}");
+    let checked: Vec<&str> = BACKEND_FREE
+        .iter()
+        .copied()
+        .filter(|c| members.iter().any(|m| m == c))
+        .collect();
+    assert!(
+        checked.contains(&"carina-hal") && checked.contains(&"carina-core"),
+        "core crates missing: {members:?}"
+    );
     for package in &checked {
         let deps = dependency_names(package);
-        assert!(deps.iter().any(|d| d == package), "cargo tree output for {package} looks wrong: {deps:?}");
+        assert!(
+            deps.iter().any(|d| d == package),
+            "cargo tree output for {package} looks wrong: {deps:?}"
+        );
         for bad in FORBIDDEN {
-            assert!(!deps.iter().any(|d| d == bad), "{package} depends on {bad} (directly or transitively)");
+            assert!(
+                !deps.iter().any(|d| d == bad),
+                "{package} depends on {bad} (directly or transitively)"
+            );
         }
     }
 }
 
 #[test]
-fn the_check_itself_sees_a_backend_dependency() {
-    // The root package depends on everything; if the tree query could not see that, the rule
-    // test above would pass vacuously.
+fn the_check_itself_sees_backend_dependencies() {
+    // The root package wires the simulator in; if the tree query could not see rapier and
+    // carina-sim there, the rule test above would pass vacuously.
     let deps = dependency_names("carina");
-    assert!(deps.iter().any(|d| d == "carina-core"), "{deps:?}");
+    for needed in ["carina-sim", "rapier3d", "carina-ur"] {
+        assert!(
+            deps.iter().any(|d| d == needed),
+            "{needed} not seen in the tree of `carina`: {deps:?}"
+        );
+    }
 }

@@ -40,7 +40,8 @@ pub fn run(args: &HwArgs) -> anyhow::Result<()> {
             let cfg = carina_ur::config::CellConfig::load(config)
                 .with_context(|| format!("loading {}", config.display()))?;
             let mut failed = Vec::new();
-            for (name, report) in carina_ur::cell::check(&cfg, Duration::from_secs_f64(*timeout_s)) {
+            for (name, report) in carina_ur::cell::check(&cfg, Duration::from_secs_f64(*timeout_s))
+            {
                 match report {
                     Ok(r) => println!("{}", carina_ur::cell::format_report(&name, &r)),
                     Err(e) => {

@@ -59,16 +59,22 @@ pub enum RobotCommand {
 fn load(args: &ArmArgs) -> Result<Arm> {
     let d = &args.urdf_dir;
     let arm = match (args.arm, args.flange) {
-        (ArmName::Ur10e, false) => Arm::ur10e_from_urdf(d.join("ur10e.urdf"), Some(&d.join("cautery_tool.urdf"))),
+        (ArmName::Ur10e, false) => {
+            Arm::ur10e_from_urdf(d.join("ur10e.urdf"), Some(&d.join("cautery_tool.urdf")))
+        }
         (ArmName::Ur10e, true) => Arm::ur10e_from_urdf(d.join("ur10e.urdf"), None),
-        (ArmName::Ur5, false) => Arm::ur5_from_urdf(d.join("ur5.urdf"), Some(&d.join("camera_mount.urdf"))),
+        (ArmName::Ur5, false) => {
+            Arm::ur5_from_urdf(d.join("ur5.urdf"), Some(&d.join("camera_mount.urdf")))
+        }
         (ArmName::Ur5, true) => Arm::ur5_from_urdf(d.join("ur5.urdf"), None),
     };
     arm.with_context(|| format!("loading the {:?} from {}", args.arm, d.display()))
 }
 
 fn six(v: &[f64], what: &str) -> Result<[f64; 6]> {
-    let a: [f64; 6] = v.try_into().map_err(|_| anyhow::anyhow!("{what}: expected 6 numbers, got {}", v.len()))?;
+    let a: [f64; 6] = v
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("{what}: expected 6 numbers, got {}", v.len()))?;
     if a.iter().any(|x| !x.is_finite()) {
         bail!("{what}: values must be finite");
     }
@@ -76,7 +82,10 @@ fn six(v: &[f64], what: &str) -> Result<[f64; 6]> {
 }
 
 fn fmt6(v: &[f64; 6]) -> String {
-    v.iter().map(|x| format!("{x:+.9}")).collect::<Vec<_>>().join(" ")
+    v.iter()
+        .map(|x| format!("{x:+.9}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Runs a robot subcommand.
@@ -88,7 +97,11 @@ pub fn run(cmd: &RobotCommand) -> Result<()> {
             if let Some((_, name)) = a.limits().position_violation(&q) {
                 bail!("joint `{name}` is outside its limits");
             }
-            let pose = if arm.flange { a.fk_flange(&q) } else { a.fk(&q) };
+            let pose = if arm.flange {
+                a.fk_flange(&q)
+            } else {
+                a.fk(&q)
+            };
             println!("{}", fmt6(&UrPose::from_isometry(&pose).0));
             Ok(())
         }
@@ -99,11 +112,22 @@ pub fn run(cmd: &RobotCommand) -> Result<()> {
                 Some(v) => six(v, "--near")?,
                 None => [0.0; 6],
             };
-            let all = if arm.flange { a.ik_all_flange(&target) } else { a.ik_all(&target) };
+            let all = if arm.flange {
+                a.ik_all_flange(&target)
+            } else {
+                a.ik_all(&target)
+            };
             if all.is_empty() {
-                bail!("pose is unreachable for the {:?} (no solution within the joint limits)", arm.arm);
+                bail!(
+                    "pose is unreachable for the {:?} (no solution within the joint limits)",
+                    arm.arm
+                );
             }
-            let best = if arm.flange { a.ik_nearest_flange(&target, &current)? } else { a.ik_nearest(&target, &current)? };
+            let best = if arm.flange {
+                a.ik_nearest_flange(&target, &current)?
+            } else {
+                a.ik_nearest(&target, &current)?
+            };
             println!("{} solution(s):", all.len());
             for q in &all {
                 let back = if arm.flange { a.fk_flange(q) } else { a.fk(q) };
@@ -116,4 +140,3 @@ pub fn run(cmd: &RobotCommand) -> Result<()> {
         }
     }
 }
-

@@ -52,7 +52,11 @@ fn check_one(path: &PathBuf) -> Result<String> {
     ] {
         let resolved = scene.resolve(p);
         if !resolved.is_file() {
-            bail!("{}: field `{field}`: file {} does not exist", path.display(), resolved.display());
+            bail!(
+                "{}: field `{field}`: file {} does not exist",
+                path.display(),
+                resolved.display()
+            );
         }
     }
     Ok(format!("{}  ({})", scene.summary(), path.display()))

@@ -1,7 +1,9 @@
 //! `carina scripted <scene>`: the open-loop scripted resection on the simulated cell.
 
 use crate::scripted::plan::{CellModel, plan_cycle, plan_paths};
-use crate::scripted::report::{CycleRow, RunSummary, distance_to_polyline, write_cycles_csv, write_json};
+use crate::scripted::report::{
+    CycleRow, RunSummary, distance_to_polyline, write_cycles_csv, write_json,
+};
 use anyhow::{Context, Result, bail};
 use carina_core::io::capture::{CapturePaths, write_capture};
 use carina_core::scene::Scene;
@@ -41,29 +43,65 @@ pub fn run(args: &ScriptedArgs) -> Result<()> {
         scene.planner.cuts = c;
         scene.validate()?;
     }
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("sim_results").join(&scene.name));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sim_results").join(&scene.name));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     eprintln!("[1/4] building the simulated cell for {} ...", scene.name);
     let backend = SimBackend::from_scene(&scene)?;
 
-    eprintln!("[2/4] planning {} cuts on the ground-truth trachea surface (+{:.1} mm) ...", scene.planner.cuts, scene.planner.offset_m * 1e3);
+    eprintln!(
+        "[2/4] planning {} cuts on the ground-truth trachea surface (+{:.1} mm) ...",
+        scene.planner.cuts,
+        scene.planner.offset_m * 1e3
+    );
     let calib = backend.calibration();
-    let (arm, world_from_trachea) = backend.with_cell(|c| (c.kinematics(ArmId::Ur10e).clone(), c.tissue().world_from_trachea()));
+    let (arm, world_from_trachea) = backend.with_cell(|c| {
+        (
+            c.kinematics(ArmId::Ur10e).clone(),
+            c.tissue().world_from_trachea(),
+        )
+    });
     let surface = |x: f64, y: f64| backend.with_cell(|c| c.tissue().trachea_surface_z(x, y));
     let paths = plan_paths(&scene, &surface)?;
-    let cell = CellModel { arm: &arm, world_from_base: calib.world_from_ur10e_base, world_from_trachea, home_q_rad: scene.robots.ur10e.home_q_rad };
+    let cell = CellModel {
+        arm: &arm,
+        world_from_base: calib.world_from_ur10e_base,
+        world_from_trachea,
+        home_q_rad: scene.robots.ur10e.home_q_rad,
+    };
     let plans = paths
         .iter()
-        .map(|p| plan_cycle(&cell, p, scene.planner.pitch_rad, scene.cautery.speed_m_per_s, scene.cautery.power_w))
+        .map(|p| {
+            plan_cycle(
+                &cell,
+                p,
+                scene.planner.pitch_rad,
+                scene.cautery.speed_m_per_s,
+                scene.cautery.power_w,
+            )
+        })
         .collect::<Result<Vec<_>>>()?;
 
     eprintln!("[3/4] executing on the simulated cell ...");
     backend.with_cell(|c| c.record_tip_track(true));
-    let dev = Devices { arm: &backend.ur10e, cautery: &backend.cautery, camera: &backend.camera, clock: &backend.clock };
-    let goal = CutGoal { offset_m: scene.planner.offset_m };
+    let dev = Devices {
+        arm: &backend.ur10e,
+        cautery: &backend.cautery,
+        camera: &backend.camera,
+        clock: &backend.clock,
+    };
+    let goal = CutGoal {
+        offset_m: scene.planner.offset_m,
+    };
     let mut rows: Vec<CycleRow> = Vec::new();
     let result = run_scripted_cuts(dev, &plans, Duration::from_secs(5), |i, report| {
-        let path_world: Vec<_> = paths[i].points_in_trachea.iter().map(|p| world_from_trachea * p).collect();
+        let path_world: Vec<_> = paths[i]
+            .points_in_trachea
+            .iter()
+            .map(|p| world_from_trachea * p)
+            .collect();
         let (err_m, removed) = backend.with_cell(|c| {
             let t_end = c.time_s();
             let t_off = t_end - plans[i].retract.duration_s();
@@ -82,7 +120,12 @@ pub fn run(args: &ScriptedArgs) -> Result<()> {
         });
         backend.gripper.retract_m(RETRACT_PER_CUT_M)?;
         if args.captures {
-            write_capture(&CapturePaths::new(&out, format!("cycle_{i}")), &report.frame, None).map_err(|e| HalError::Backend(e.to_string()))?;
+            write_capture(
+                &CapturePaths::new(&out, format!("cycle_{i}")),
+                &report.frame,
+                None,
+            )
+            .map_err(|e| HalError::Backend(e.to_string()))?;
         }
         eprintln!(
             "      cut {}/{}: x = {:+.1} mm, energized {:.1} s, max path error {:.3} mm, tumor removed {:.1} %",
@@ -106,7 +149,14 @@ pub fn run(args: &ScriptedArgs) -> Result<()> {
 
     eprintln!("[4/4] measuring the outcome ...");
     let (outcome, sim_time_s, events) = backend.with_cell(|c| {
-        (c.tissue().summary(&goal), c.time_s(), c.events().iter().map(|e| format!("{e:?}")).collect::<Vec<_>>())
+        (
+            c.tissue().summary(&goal),
+            c.time_s(),
+            c.events()
+                .iter()
+                .map(|e| format!("{e:?}"))
+                .collect::<Vec<_>>(),
+        )
     });
     let wall_time_s = wall.elapsed().as_secs_f64();
     let summary = RunSummary {
@@ -125,7 +175,12 @@ pub fn run(args: &ScriptedArgs) -> Result<()> {
     write_json(&out.join("summary.json"), &summary)?;
     write_cycles_csv(&out.join("cycles.csv"), &rows)?;
     if let Err(e) = result {
-        bail!("the run stopped after {} of {} cuts: {e} (partial results in {})", rows.len(), plans.len(), out.display());
+        bail!(
+            "the run stopped after {} of {} cuts: {e} (partial results in {})",
+            rows.len(),
+            plans.len(),
+            out.display()
+        );
     }
     let o = &summary.outcome;
     println!(
@@ -136,7 +191,8 @@ pub fn run(args: &ScriptedArgs) -> Result<()> {
         o.healthy_volume_removed_mm3,
         o.perforated,
         o.lumen_reopening_pct,
-        o.cut_surface_rmse_mm.map_or("n/a".to_string(), |v| format!("{v:.2}")),
+        o.cut_surface_rmse_mm
+            .map_or("n/a".to_string(), |v| format!("{v:.2}")),
         summary.max_path_error_mm,
         sim_time_s,
         wall_time_s

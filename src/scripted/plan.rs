@@ -35,25 +35,37 @@ pub struct PlannedPath {
 
 /// Where the cuts go: `cuts` paths across the airway, evenly spaced along the tumor from next to
 /// the gripper's jaws (+x) to the far side, each following `surface_z + offset`.
-pub fn plan_paths(scene: &Scene, surface_z: &dyn Fn(f64, f64) -> Option<f64>) -> Result<Vec<PlannedPath>> {
+pub fn plan_paths(
+    scene: &Scene,
+    surface_z: &dyn Fn(f64, f64) -> Option<f64>,
+) -> Result<Vec<PlannedPath>> {
     let t = &scene.tissue;
     let n = scene.planner.cuts as usize;
     let d = t.tumor.diameter_m;
-    let half_width = (0.5 * d * (1.0 - t.tumor.eccentricity.powi(2)).sqrt() + SIDE_MARGIN_M).min(0.85 * t.trachea.inner_radius_m);
+    let half_width = (0.5 * d * (1.0 - t.tumor.eccentricity.powi(2)).sqrt() + SIDE_MARGIN_M)
+        .min(0.85 * t.trachea.inner_radius_m);
     let steps = ((2.0 * half_width) / PATH_STEP_M).ceil() as usize;
     let mut paths = Vec::with_capacity(n);
     // From next to the gripper's jaws (they hold the tumor's +x end) to the far edge.
     let x_max = 0.5 * d - JAW_CLEARANCE_M;
     let x_min = -0.5 * d + 0.5 * d / n as f64;
     for i in 0..n {
-        let x_m = if n == 1 { x_max } else { x_max - (x_max - x_min) * i as f64 / (n - 1) as f64 };
+        let x_m = if n == 1 {
+            x_max
+        } else {
+            x_max - (x_max - x_min) * i as f64 / (n - 1) as f64
+        };
         let mut points = Vec::with_capacity(steps + 1);
         for k in 0..=steps {
             let y = -half_width + 2.0 * half_width * k as f64 / steps as f64;
-            let z = surface_z(x_m, y).with_context(|| format!("no trachea surface under ({x_m:.4}, {y:.4}) m"))?;
+            let z = surface_z(x_m, y)
+                .with_context(|| format!("no trachea surface under ({x_m:.4}, {y:.4}) m"))?;
             points.push(Point3::new(x_m, y, z + scene.planner.offset_m));
         }
-        paths.push(PlannedPath { x_m, points_in_trachea: points });
+        paths.push(PlannedPath {
+            x_m,
+            points_in_trachea: points,
+        });
     }
     Ok(paths)
 }
@@ -65,7 +77,9 @@ pub fn trachea_from_tool_rotation(pitch_rad: f64) -> UnitQuaternion<f64> {
     let z = Vector3::new(pitch_rad.sin(), 0.0, -pitch_rad.cos());
     let x = Vector3::y();
     let y = z.cross(&x);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[x, y, z],
+    )))
 }
 
 /// Everything the motion planner needs about the cell, as the workflow believes it.
@@ -89,12 +103,21 @@ impl CellModel<'_> {
 
 fn last_q(t: &carina_core::Trajectory) -> Result<[f64; 6]> {
     let p = t.points.last().context("empty trajectory")?;
-    p.positions_rad.as_slice().try_into().context("trajectory is not 6-dof")
+    p.positions_rad
+        .as_slice()
+        .try_into()
+        .context("trajectory is not 6-dof")
 }
 
 /// Turns a path into the reach-in / cut (left→right, then retrace right→left) / retract
 /// trajectories of one cycle.
-pub fn plan_cycle(cell: &CellModel<'_>, path: &PlannedPath, pitch_rad: f64, speed_m_per_s: f64, power_w: f64) -> Result<CutPlan> {
+pub fn plan_cycle(
+    cell: &CellModel<'_>,
+    path: &PlannedPath,
+    pitch_rad: f64,
+    speed_m_per_s: f64,
+    power_w: f64,
+) -> Result<CutPlan> {
     let rot = trachea_from_tool_rotation(pitch_rad);
     let Some(first) = path.points_in_trachea.first() else {
         bail!("cut path at x = {:.4} m is empty", path.x_m);
@@ -108,26 +131,61 @@ pub fn plan_cycle(cell: &CellModel<'_>, path: &PlannedPath, pitch_rad: f64, spee
     }
     let limits = &limits;
 
-    let q_above = cell.arm.ik_nearest(&above_start, &cell.home_q_rad).context("approach point unreachable")?;
-    let mut reach_in = joint_trajectory(&[cell.home_q_rad.to_vec(), q_above.to_vec()], limits, 0.008)?;
-    let approach = CartesianLineSpec { speed_m_per_s: APPROACH_SPEED_M_PER_S, ..CartesianLineSpec::default() };
-    reach_in.append(&cell.arm.cartesian_line(&above_start, &start, &q_above, &approach)?, CHAIN_TOL_RAD)?;
+    let q_above = cell
+        .arm
+        .ik_nearest(&above_start, &cell.home_q_rad)
+        .context("approach point unreachable")?;
+    let mut reach_in =
+        joint_trajectory(&[cell.home_q_rad.to_vec(), q_above.to_vec()], limits, 0.008)?;
+    let approach = CartesianLineSpec {
+        speed_m_per_s: APPROACH_SPEED_M_PER_S,
+        ..CartesianLineSpec::default()
+    };
+    reach_in.append(
+        &cell
+            .arm
+            .cartesian_line(&above_start, &start, &q_above, &approach)?,
+        CHAIN_TOL_RAD,
+    )?;
 
-    let cut_spec = CartesianLineSpec { speed_m_per_s, ..CartesianLineSpec::default() };
+    let cut_spec = CartesianLineSpec {
+        speed_m_per_s,
+        ..CartesianLineSpec::default()
+    };
     let mut cut = carina_core::Trajectory::default();
     let mut q = last_q(&reach_in)?;
     let forward = path.points_in_trachea.windows(2);
     let backward = path.points_in_trachea.windows(2).rev();
-    for w in forward.map(|w| (w[0], w[1])).chain(backward.map(|w| (w[1], w[0]))) {
-        let seg = cell.arm.cartesian_line(&cell.base_from_tcp(&w.0, &rot), &cell.base_from_tcp(&w.1, &rot), &q, &cut_spec)
+    for w in forward
+        .map(|w| (w[0], w[1]))
+        .chain(backward.map(|w| (w[1], w[0])))
+    {
+        let seg = cell
+            .arm
+            .cartesian_line(
+                &cell.base_from_tcp(&w.0, &rot),
+                &cell.base_from_tcp(&w.1, &rot),
+                &q,
+                &cut_spec,
+            )
             .with_context(|| format!("cut at x = {:.1} mm not executable", path.x_m * 1e3))?;
         cut.append(&seg, CHAIN_TOL_RAD)?;
         q = last_q(&cut)?;
     }
 
     // The retrace ends where the cut began: leave straight up, then go home.
-    let mut retract = cell.arm.cartesian_line(&start, &above_start, &q, &approach)?;
+    let mut retract = cell
+        .arm
+        .cartesian_line(&start, &above_start, &q, &approach)?;
     let q_up = last_q(&retract)?;
-    retract.append(&joint_trajectory(&[q_up.to_vec(), cell.home_q_rad.to_vec()], limits, 0.008)?, CHAIN_TOL_RAD)?;
-    Ok(CutPlan { reach_in, cut, retract, power_w })
+    retract.append(
+        &joint_trajectory(&[q_up.to_vec(), cell.home_q_rad.to_vec()], limits, 0.008)?,
+        CHAIN_TOL_RAD,
+    )?;
+    Ok(CutPlan {
+        reach_in,
+        cut,
+        retract,
+        power_w,
+    })
 }

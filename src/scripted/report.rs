@@ -64,13 +64,22 @@ pub fn distance_to_polyline(p: &Point3<f64>, path: &[Point3<f64>]) -> f64 {
 
 /// Writes `rows` as CSV with a header.
 pub fn write_cycles_csv(path: &Path, rows: &[CycleRow]) -> Result<()> {
-    let mut f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    writeln!(f, "cycle,x_mm,energized_s,max_path_error_mm,valid_depth_px,tumor_volume_removed_pct")?;
+    let mut f =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    writeln!(
+        f,
+        "cycle,x_mm,energized_s,max_path_error_mm,valid_depth_px,tumor_volume_removed_pct"
+    )?;
     for r in rows {
         writeln!(
             f,
             "{},{:.3},{:.3},{:.4},{},{:.2}",
-            r.cycle, r.x_mm, r.energized_s, r.max_path_error_mm, r.valid_depth_px, r.tumor_volume_removed_pct
+            r.cycle,
+            r.x_mm,
+            r.energized_s,
+            r.max_path_error_mm,
+            r.valid_depth_px,
+            r.tumor_volume_removed_pct
         )?;
     }
     Ok(())
@@ -88,7 +97,11 @@ mod tests {
 
     #[test]
     fn polyline_distance() {
-        let path = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(1.0, 1.0, 0.0)];
+        let path = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+        ];
         assert!((distance_to_polyline(&Point3::new(0.5, 0.2, 0.0), &path) - 0.2).abs() < 1e-12);
         assert!((distance_to_polyline(&Point3::new(1.3, 0.5, 0.0), &path) - 0.3).abs() < 1e-12);
         assert!((distance_to_polyline(&Point3::new(-1.0, 0.0, 0.0), &path) - 1.0).abs() < 1e-12);

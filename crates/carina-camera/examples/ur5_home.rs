@@ -24,7 +24,8 @@ fn main() -> anyhow::Result<()> {
     let down = looking_down(target, distance, yaw)?;
     // Swing the camera about the target: rotate about the horizontal axis perpendicular to
     // the azimuth direction by the tilt.
-    let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(-azimuth.sin(), azimuth.cos(), 0.0));
+    let axis =
+        nalgebra::Unit::new_normalize(nalgebra::Vector3::new(-azimuth.sin(), azimuth.cos(), 0.0));
     let swing = nalgebra::UnitQuaternion::from_axis_angle(&axis, tilt);
     let about_target = nalgebra::Translation3::from(target.coords)
         * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), swing)

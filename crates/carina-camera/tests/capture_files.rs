@@ -22,9 +22,9 @@ fn model_1_capture_reads_back_in_standard_formats() {
     scene.camera.resolution = CameraResolution::Sub4x4;
     let world = scene_world(&scene).unwrap();
     let cam = SyntheticCamera::from_scene(&scene, None).unwrap();
-    // The home pose looks down at the tissue from the Zivid's optimal range.
+    // The home pose looks down at the tissue from the Zivid's optimal range (350–900 mm).
     let z = cam.view.world_from_camera.translation.z;
-    assert!((0.35..0.6).contains(&z), "camera height {z}");
+    assert!((0.35..=0.9).contains(&z), "camera height {z}");
     let f = cam
         .capture(
             &world,

@@ -149,7 +149,8 @@ fn labels_match_voxel_materials_along_each_ray() {
     let model = carina_tissue::TissueModel::from_scene(&scene).unwrap();
     let world = RenderScene::from_tissue(&model, &CellFixtures::default()).unwrap();
     let mut cam = carina_camera::SyntheticCamera::from_scene(&scene, None).unwrap();
-    cam.view.intrinsics = zivid::intrinsics(CameraResolution::Sub4x4);
+    // 2 × 2 subsampling: from the 0.6 m home the tissue covers ~16 k pixels.
+    cam.view.intrinsics = zivid::intrinsics(CameraResolution::Sub2x2);
     let f = render(&world, &cam.view, &SensorModel::exact(), &opts()).unwrap();
     let k = f.intrinsics;
     let w2t = model.world_from_trachea().inverse();

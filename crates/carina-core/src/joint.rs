@@ -197,10 +197,11 @@ impl Trajectory {
             ));
         }
         let t0 = last.time_from_start_s - first.time_from_start_s;
-        self.points.extend(next.points.iter().skip(1).map(|p| TrajectoryPoint {
-            time_from_start_s: p.time_from_start_s + t0,
-            ..p.clone()
-        }));
+        self.points
+            .extend(next.points.iter().skip(1).map(|p| TrajectoryPoint {
+                time_from_start_s: p.time_from_start_s + t0,
+                ..p.clone()
+            }));
         Ok(())
     }
 

@@ -75,9 +75,28 @@ fn an_arm_driven_into_the_plate_faults_names_the_cause_and_nothing_is_ablated_af
     // Unguarded, so the physics has to catch it.
     let arm = SimArm::new(b.cell(), ArmId::Ur10e);
     let q0 = arm.joint_state().unwrap().positions_rad;
-    let mut q1 = q0.clone();
-    q1[1] += 1.2; // shoulder lift down: the arm swings into the plate.
-    let id = arm.send_trajectory(&two_point(&q0, &q1, 3.0)).unwrap();
+    // A straight line from home to 3 cm below the plate top, 0.15 m before the tissue: the
+    // tool meets the plate on the way.
+    let (kin, wfb, plate_z) = b.with_cell(|c| {
+        (
+            c.kinematics(ArmId::Ur10e).clone(),
+            c.world_from_base(ArmId::Ur10e),
+            c.plate_top_z_m(),
+        )
+    });
+    let mut q = [0.0; 6];
+    q.copy_from_slice(&q0);
+    let tip_w = wfb * kin.fk(&q);
+    let to = Vector3::new(-0.15, 0.0, plate_z - 0.03) - tip_w.translation.vector;
+    let below = Translation3::from(to) * tip_w;
+    let spec = carina_kinematics::CartesianLineSpec {
+        speed_m_per_s: 0.1,
+        ..Default::default()
+    };
+    let down = kin
+        .cartesian_line(&kin.fk(&q), &(wfb.inverse() * below), &q, &spec)
+        .unwrap();
+    let id = arm.send_trajectory(&down).unwrap();
     b.cautery.set_power_w(24.0).unwrap();
     let mut status = MotionStatus::Running { progress: 0.0 };
     for _ in 0..200 {

@@ -1,14 +1,16 @@
 //! A scripted sequence written only against the hal traits — capture, reach-in, a straight
 //! 2 mm/s line with the cautery on, retract home — run end to end against the UR backend
 //! (fake controller + capture camera), and the same function against the hal dummies.
-//! (The sim backend's half is pending: carina-sim has no camera yet.)
+//! The simulated cell runs the same `carina_hal::sequence` code in `carina scripted` (see the
+//! root package's tests/cli_scripted.rs).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
-use carina_core::{CameraIntrinsics, JointLimits, Pose, RgbdFrame, Trajectory};
+use carina_core::{JointLimits, Pose, RgbdFrame, Trajectory};
 use carina_hal::dummy::{DummyArm, DummyCamera, DummyCautery, ManualClock};
-use carina_hal::{Arm, Cautery, Clock, HalError, MotionStatus, RgbdCamera, safety};
+use carina_hal::sequence::{CutPlan, Devices, run_scripted_cuts};
+use carina_hal::{Arm, Cautery, Clock, HalError, RgbdCamera};
 use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_ur::WallClock;
 use carina_ur::camera::{CaptureCamera, write_capture};
@@ -39,26 +41,8 @@ struct Outcome {
     cautery_on_during_cut: bool,
 }
 
-fn run<A: Arm + ?Sized>(
-    arm: &A,
-    clock: &dyn Clock,
-    t: &Trajectory,
-) -> carina_hal::Result<Vec<f64>> {
-    let id = arm.send_trajectory(t)?;
-    let budget = Duration::from_secs_f64(t.duration_s() + 5.0);
-    let t0 = clock.now();
-    loop {
-        match arm.motion_status(id)? {
-            MotionStatus::Succeeded => return Ok(arm.joint_state()?.positions_rad),
-            MotionStatus::Running { .. } if clock.now() - t0 < budget => {
-                clock.sleep(Duration::from_millis(10))
-            }
-            other => return Err(HalError::Fault(format!("motion ended {other:?}"))),
-        }
-    }
-}
-
-/// The sequence, generic over the backend.
+/// The sequence: the shared hal code (`carina_hal::sequence`), the same function the
+/// simulated cell runs in `carina scripted`.
 fn scripted_sequence(
     arm: &dyn Arm,
     cautery: &dyn Cautery,
@@ -66,22 +50,28 @@ fn scripted_sequence(
     clock: &dyn Clock,
     plan: &Plan,
 ) -> carina_hal::Result<Outcome> {
-    let frame = camera.capture()?;
-    let q_after_reach = safety::guarded(cautery, &[arm], || run(arm, clock, &plan.reach))?;
-    let (q_after_cut, on) = safety::guarded(cautery, &[arm], || {
-        cautery.set_power_w(plan.power_w)?;
-        let on = cautery.power_w()? == plan.power_w;
-        let q = run(arm, clock, &plan.cut)?;
-        cautery.set_power_w(0.0)?;
-        Ok((q, on))
-    })?;
-    let q_after_home = safety::guarded(cautery, &[arm], || run(arm, clock, &plan.home))?;
+    let cut = CutPlan {
+        reach_in: plan.reach.clone(),
+        cut: plan.cut.clone(),
+        retract: plan.home.clone(),
+        power_w: plan.power_w,
+    };
+    let dev = Devices {
+        arm,
+        cautery,
+        camera,
+        clock,
+    };
+    let mut reports = run_scripted_cuts(dev, &[cut], Duration::from_secs(5), |_, _| Ok(()))?;
+    let r = reports
+        .pop()
+        .ok_or_else(|| HalError::Backend("no cycle ran".into()))?;
     Ok(Outcome {
-        valid_depth_px: frame.valid_depth_count(),
-        q_after_reach,
-        q_after_cut,
-        q_after_home,
-        cautery_on_during_cut: on,
+        valid_depth_px: r.frame.valid_depth_count(),
+        q_after_reach: r.q_cut_start_rad,
+        q_after_cut: r.q_cut_end_rad,
+        q_after_home: r.q_home_rad,
+        cautery_on_during_cut: (r.energized_s - plan.cut.duration_s()).abs() < 0.1,
     })
 }
 
@@ -121,28 +111,25 @@ fn cell_config() -> CellConfig {
     CellConfig::parse(&std::fs::read_to_string(&p).unwrap(), &p).unwrap()
 }
 
+/// A capture rendered by the synthetic camera (carina-camera) of shipped scene model_1 at the
+/// 4 × 4 subsampled resolution, computed once per test binary.
 fn synthetic_capture() -> RgbdFrame {
-    // A 32 x 24 view of a plane 0.6 m away with a bump (stands in for the synthetic camera).
-    let k = CameraIntrinsics {
-        width_px: 32,
-        height_px: 24,
-        fx_px: 40.0,
-        fy_px: 40.0,
-        cx_px: 15.5,
-        cy_px: 11.5,
-    };
-    let depth = (0..24 * 32)
-        .map(|i| {
-            let (u, v) = ((i % 32) as f32 - 16.0, (i / 32) as f32 - 12.0);
-            if u * u + v * v < 4.0 {
-                f32::NAN
-            } else {
-                0.6 - 0.02 * (-(u * u + v * v) / 30.0).exp()
-            }
+    static FRAME: std::sync::OnceLock<RgbdFrame> = std::sync::OnceLock::new();
+    FRAME
+        .get_or_init(|| {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml");
+            let mut scene = carina_core::scene::Scene::load(path).unwrap();
+            scene.camera.resolution = carina_core::scene::CameraResolution::Sub4x4;
+            let cam = carina_camera::SyntheticCamera::from_scene(&scene, None).unwrap();
+            let world = carina_camera::scene_world(&scene).unwrap();
+            let opts = carina_camera::RenderOptions {
+                threads: 1,
+                seed: 7,
+            };
+            let f = cam.capture(&world, &opts).unwrap();
+            f.to_rgbd(cam.view.world_from_camera, 0.0).unwrap()
         })
-        .collect();
-    let color = (0..24 * 32).map(|i| [(i % 256) as u8, 120, 200]).collect();
-    RgbdFrame::new(color, depth, k, Pose::translation(0.0, 0.0, 1.0), 0.0).unwrap()
+        .clone()
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -170,7 +157,7 @@ fn scripted_sequence_runs_on_the_ur_backend_against_the_fake() {
     let out = scripted_sequence(&arm, &*cautery, &camera, &WallClock::new(), &plan).unwrap();
 
     assert_eq!(out.valid_depth_px, synthetic_capture().valid_depth_count());
-    assert_eq!(out.valid_depth_px, 32 * 24 - 9);
+    assert!(out.valid_depth_px > 100_000, "{}", out.valid_depth_px);
     assert!(out.cautery_on_during_cut);
     assert_eq!(f.digital_outputs() & 1, 0, "cautery off at the end");
     let k = kin();
