@@ -1,4 +1,5 @@
 //! End-to-end: `carina robot fk|ik` round trip and bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::process::{Command, Output};
 

@@ -1,4 +1,5 @@
 //! End-to-end: `carina scene check` on shipped and broken scenes.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,6 +1,7 @@
 //! End-to-end: `carina scripted` runs the shared hal sequence on the simulated cell (the same
 //! `carina_hal::sequence` code the UR backend runs against its fake controller), writes its
 //! results, and a seed fully determines them.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::Path;
 use std::process::Command;

@@ -1,5 +1,6 @@
 //! The rule that keeps the twin honest: the workflow and everything it depends on never pull in
 //! the simulator, the UR backend or rapier (ARCHITECTURE.md, "Crates and who may depend on whom").
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::process::Command;
 
