@@ -28,17 +28,21 @@ fn cell() -> SimCell {
 
 fn bench(c: &mut Criterion) {
     // The ratio, measured directly over 10 simulated seconds.
+    // Two consecutive 10 s windows of one cell: the first includes the arms' moves and the
+    // cold start, the second the cell holding position.
     let mut sim = cell();
     let steps = (10.0 / sim.dt_s()) as u64;
-    let t0 = Instant::now();
-    sim.step_n(steps).unwrap();
-    let wall = t0.elapsed().as_secs_f64();
-    let simulated = steps as f64 * sim.dt_s();
-    println!(
-        "cell real-time ratio: {simulated:.1} simulated s in {wall:.3} wall s = {:.1}x real time ({:.1} us/step)",
-        simulated / wall,
-        wall / steps as f64 * 1e6
-    );
+    for window in ["first", "second"] {
+        let t0 = Instant::now();
+        sim.step_n(steps).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let simulated = steps as f64 * sim.dt_s();
+        println!(
+            "cell real-time ratio ({window} 10 s): {simulated:.1} simulated s in {wall:.3} wall s = {:.1}x real time ({:.1} us/step)",
+            simulated / wall,
+            wall / steps as f64 * 1e6
+        );
+    }
     let mut sim = cell();
     c.bench_function("cell_step_240hz", |b| b.iter(|| sim.step().unwrap()));
 }
