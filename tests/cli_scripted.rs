@@ -47,6 +47,11 @@ fn one_scripted_cut_ablates_tumor_safely_and_deterministically() {
     assert_eq!(o["perforated"], false, "{o}");
     assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");
     assert_eq!(a["cuts"], 1);
+    assert_eq!(
+        o["cuts"].as_array().unwrap().len(),
+        1,
+        "one activation, one cut record: {o}"
+    );
     let csv = std::fs::read_to_string(dir.path().join("a/cycles.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "{csv}");
     // The capture before the cut reads back as an organized cloud with valid points.

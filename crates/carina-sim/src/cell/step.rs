@@ -271,6 +271,10 @@ impl SimCell {
                 "cautery interlocked: ur10e is faulted: {f}"
             )));
         }
+        // Each activation of the generator books a new cut in the tissue's per-cut breakdown.
+        if power_w > 0.0 && self.power_w == 0.0 {
+            self.tissue.begin_cut();
+        }
         self.power_w = power_w;
         Ok(())
     }
