@@ -9,22 +9,7 @@ use carina_sim::{ArmId, SimCell};
 use carina_tissue::Material;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 
-fn q6(q: &[f64]) -> [f64; 6] {
-    let mut o = [0.0; 6];
-    o.copy_from_slice(&q[..6]);
-    o
-}
-
-fn run(cell: &mut SimCell, id: carina_hal::MotionId, max_s: f64) -> MotionStatus {
-    for _ in 0..(max_s / cell.dt_s()) as u64 {
-        cell.step().unwrap();
-        let st = cell.motion_status(ArmId::Ur10e, id).unwrap();
-        if st.is_terminal() {
-            return st;
-        }
-    }
-    cell.motion_status(ArmId::Ur10e, id).unwrap()
-}
+use common::{q6, run};
 
 #[test]
 fn an_energized_plunge_into_the_tumor_removes_tumor_along_the_actual_track() {
@@ -43,55 +28,8 @@ fn an_energized_plunge_into_the_tumor_removes_tumor_along_the_actual_track() {
         Translation3::from(top.coords + Vector3::new(0.0, 0.0, 0.004)),
         rot,
     );
-    let high = Translation3::new(0.0, 0.0, 0.1) * above;
-    // The UR5 turns its camera away first (the arms would meet above the tissue).
-    let p0 = cell.actual_q(ArmId::Ur5).to_vec();
-    let mut p1 = p0.clone();
-    p1[0] += 1.2;
-    let l5 = cell.joint_limits(ArmId::Ur5).clone();
-    let away = joint_trajectory(&[p0, p1], &l5, 0.008).unwrap();
-    cell.send_trajectory(ArmId::Ur5, &away).unwrap();
-    cell.step_n(960).unwrap();
-    let q0 = q6(cell.actual_q(ArmId::Ur10e));
-    // The branch with the elbow highest above the plate (keeps the arm clear of the cell).
-    let elbow_z = |q: &[f64; 6]| {
-        let poses = kin.chain().link_poses(q).unwrap();
-        let names = kin.chain().link_names();
-        let i = names.iter().position(|n| *n == "forearm_link").unwrap();
-        (wfb * poses[i]).translation.z
-    };
-    let q1 = kin
-        .ik_all(&(wfb.inverse() * high))
-        .into_iter()
-        .max_by(|a, b| elbow_z(a).total_cmp(&elbow_z(b)))
-        .unwrap();
+    common::approach_from_above(&mut cell, &above);
     let limits = cell.joint_limits(ArmId::Ur10e).clone();
-    // Pan first, then the rest.
-    let mut qm = q0;
-    qm[0] = q1[0];
-    let approach =
-        joint_trajectory(&[q0.to_vec(), qm.to_vec(), q1.to_vec()], &limits, 0.008).unwrap();
-    let id = cell.send_trajectory(ArmId::Ur10e, &approach).unwrap();
-    assert_eq!(
-        run(&mut cell, id, 20.0),
-        MotionStatus::Succeeded,
-        "{:?}",
-        cell.events()
-    );
-    // Straight down to 4 mm above the tumor.
-    let qh = q6(cell.actual_q(ArmId::Ur10e));
-    let spec = CartesianLineSpec {
-        speed_m_per_s: 0.02,
-        ..CartesianLineSpec::default()
-    };
-    let down = cartesian_line(&kin, &kin.fk(&qh), &(wfb.inverse() * above), &qh, &spec).unwrap();
-    let id = cell.send_trajectory(ArmId::Ur10e, &down).unwrap();
-    assert_eq!(
-        run(&mut cell, id, 10.0),
-        MotionStatus::Succeeded,
-        "{:?}",
-        cell.events()
-    );
     let tumor0 = cell.tissue().volume_mm3(Material::Tumor);
 
     // Plunge 7 mm at 2 mm/s, energized.
