@@ -167,10 +167,10 @@ impl<A: Arm, K: ForwardKinematics> WorkspaceGuard<A, K> {
     /// Checks a trajectory without sending it.
     pub fn check(&self, trajectory: &Trajectory) -> Result<()> {
         trajectory.validate(self.kinematics.dof())?;
-        let mut prev: Option<(f64, Point3<f64>, &[f64])> = None;
+        let mut prev: Option<&[f64]> = None;
         for (s, p) in trajectory.points.iter().enumerate() {
             let tool = self.tool_in_world(&p.positions_rad);
-            if let Some((t0, tool0, q0)) = prev {
+            if let Some(q0) = prev {
                 let max_dq = q0
                     .iter()
                     .zip(&p.positions_rad)
@@ -186,21 +186,14 @@ impl<A: Arm, K: ForwardKinematics> WorkspaceGuard<A, K> {
                         .collect();
                     self.check_point(s, &self.tool_in_world(&q))?;
                 }
-                if let Some(cap) = self.max_tool_speed_m_per_s {
-                    let speed = (tool - tool0).norm() / (p.time_from_start_s - t0);
-                    if speed > cap * (1.0 + 1e-6) {
-                        return Err(HalError::ToolSpeed {
-                            sample: s - 1,
-                            speed_m_per_s: speed,
-                            limit_m_per_s: cap,
-                        });
-                    }
-                }
             }
             self.check_point(s, &tool)?;
-            prev = Some((p.time_from_start_s, tool, &p.positions_rad));
+            prev = Some(&p.positions_rad);
         }
-        Ok(())
+        match self.max_tool_speed_m_per_s {
+            Some(cap) => check_tool_speed(&self.kinematics, trajectory, cap),
+            None => Ok(()),
+        }
     }
 
     fn check_point(&self, sample: usize, tool: &Point3<f64>) -> Result<()> {
@@ -237,4 +230,27 @@ impl<A: Arm, K: ForwardKinematics> Arm for WorkspaceGuard<A, K> {
     fn stop(&self) -> Result<()> {
         self.inner.stop()
     }
+}
+
+/// Refuses a trajectory whose tool point moves faster than `cap_m_per_s` between any two
+/// consecutive samples (`kinematics` gives `base_from_tcp`; distances are frame-independent).
+pub fn check_tool_speed(
+    kinematics: &dyn ForwardKinematics,
+    trajectory: &Trajectory,
+    cap_m_per_s: f64,
+) -> Result<()> {
+    trajectory.validate(kinematics.dof())?;
+    let tool = |q: &[f64]| kinematics.base_from_tcp(q).translation.vector;
+    for (s, w) in trajectory.points.windows(2).enumerate() {
+        let speed = (tool(&w[1].positions_rad) - tool(&w[0].positions_rad)).norm()
+            / (w[1].time_from_start_s - w[0].time_from_start_s);
+        if speed > cap_m_per_s * (1.0 + 1e-6) {
+            return Err(HalError::ToolSpeed {
+                sample: s,
+                speed_m_per_s: speed,
+                limit_m_per_s: cap_m_per_s,
+            });
+        }
+    }
+    Ok(())
 }

@@ -1,8 +1,8 @@
 //! The cut speed cap: while the cautery is on, the tool may not move faster than the cut
 //! speed (2 mm/s in the paper). Complements the hal guards, which cap every motion.
 
-use carina_core::{ForwardKinematics, JointLimits, JointState, Pose, Trajectory};
-use carina_hal::{Arm, Cautery, HalError, MotionId, MotionStatus, Result};
+use carina_core::{ForwardKinematics, JointLimits, JointState, Trajectory};
+use carina_hal::{Arm, Cautery, MotionId, MotionStatus, Result};
 use std::sync::Arc;
 
 /// Refuses a trajectory whose tool speed exceeds `max_cut_speed_m_per_s` while the cautery
@@ -37,21 +37,11 @@ impl<A: Arm, K: ForwardKinematics> CutSpeedGuard<A, K> {
 
     /// Checks a trajectory against the cut speed (whatever the cautery state).
     pub fn check_cut_speed(&self, trajectory: &Trajectory) -> Result<()> {
-        trajectory.validate(self.kinematics.dof())?;
-        let tool = |q: &[f64]| -> Pose { self.kinematics.base_from_tcp(q) };
-        for (s, w) in trajectory.points.windows(2).enumerate() {
-            let a = tool(&w[0].positions_rad).translation.vector;
-            let b = tool(&w[1].positions_rad).translation.vector;
-            let speed = (b - a).norm() / (w[1].time_from_start_s - w[0].time_from_start_s);
-            if speed > self.max_cut_speed_m_per_s * (1.0 + 1e-6) {
-                return Err(HalError::ToolSpeed {
-                    sample: s,
-                    speed_m_per_s: speed,
-                    limit_m_per_s: self.max_cut_speed_m_per_s,
-                });
-            }
-        }
-        Ok(())
+        carina_hal::guard::check_tool_speed(
+            &self.kinematics,
+            trajectory,
+            self.max_cut_speed_m_per_s,
+        )
     }
 }
 
