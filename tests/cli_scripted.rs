@@ -47,6 +47,8 @@ fn one_scripted_cut_ablates_tumor_safely_and_deterministically() {
     assert_eq!(o["perforated"], false, "{o}");
     assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");
     assert_eq!(a["cuts"], 1);
+    assert_eq!(a["completed"], true);
+    assert!(a["error"].is_null(), "{a}");
     assert_eq!(
         o["cuts"].as_array().unwrap().len(),
         1,

@@ -34,6 +34,13 @@ pub struct RunSummary<O: Serialize> {
     pub seed: u64,
     /// How the cut paths were planned.
     pub planning: &'static str,
+    /// True when every planned cut ran; false for a run that stopped early (then `error` says
+    /// why, and the metrics describe the tissue as the run left it).
+    pub completed: bool,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    /// Cuts planned.
+    pub cuts_planned: usize,
     /// Cuts executed.
     pub cuts: usize,
     /// Simulated time (s).
