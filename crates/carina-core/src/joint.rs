@@ -207,23 +207,35 @@ impl Trajectory {
 
     /// Joint positions at time `t_s`, linearly interpolated (clamped to the ends).
     pub fn sample_positions(&self, t_s: f64) -> Option<Vec<f64>> {
+        self.sample_state(t_s).map(|(q, _)| q)
+    }
+
+    /// Joint positions and velocities at time `t_s`, linearly interpolated between samples.
+    /// Before the start: the first sample; after the end: the last positions at rest.
+    pub fn sample_state(&self, t_s: f64) -> Option<(Vec<f64>, Vec<f64>)> {
         let first = self.points.first()?;
         if t_s <= first.time_from_start_s {
-            return Some(first.positions_rad.clone());
+            return Some((
+                first.positions_rad.clone(),
+                first.velocities_rad_per_s.clone(),
+            ));
         }
         let idx = self.points.partition_point(|p| p.time_from_start_s <= t_s);
         if idx >= self.points.len() {
-            return self.points.last().map(|p| p.positions_rad.clone());
+            return self
+                .points
+                .last()
+                .map(|p| (p.positions_rad.clone(), vec![0.0; p.positions_rad.len()]));
         }
         let (a, b) = (&self.points[idx - 1], &self.points[idx]);
         let s = (t_s - a.time_from_start_s) / (b.time_from_start_s - a.time_from_start_s);
-        Some(
-            a.positions_rad
-                .iter()
-                .zip(&b.positions_rad)
-                .map(|(x, y)| x + s * (y - x))
-                .collect(),
-        )
+        let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
+            x.iter().zip(y).map(|(u, v)| u + s * (v - u)).collect()
+        };
+        Some((
+            lerp(&a.positions_rad, &b.positions_rad),
+            lerp(&a.velocities_rad_per_s, &b.velocities_rad_per_s),
+        ))
     }
 }
 

@@ -158,33 +158,7 @@ impl ArmMotion {
 /// Positions and velocities of `trajectory` at `t_s`, linearly interpolated (held at the ends,
 /// with zero velocity after the end).
 pub fn sample(trajectory: &Trajectory, t_s: f64) -> (Vec<f64>, Vec<f64>) {
-    let pts = &trajectory.points;
-    let Some(first) = pts.first() else {
-        return (Vec::new(), Vec::new());
-    };
-    if t_s <= first.time_from_start_s {
-        return (
-            first.positions_rad.clone(),
-            first.velocities_rad_per_s.clone(),
-        );
-    }
-    let idx = pts.partition_point(|p| p.time_from_start_s <= t_s);
-    if idx >= pts.len() {
-        let last = &pts[pts.len() - 1];
-        return (
-            last.positions_rad.clone(),
-            vec![0.0; last.positions_rad.len()],
-        );
-    }
-    let (a, b) = (&pts[idx - 1], &pts[idx]);
-    let s = (t_s - a.time_from_start_s) / (b.time_from_start_s - a.time_from_start_s);
-    let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
-        x.iter().zip(y).map(|(u, v)| u + s * (v - u)).collect()
-    };
-    (
-        lerp(&a.positions_rad, &b.positions_rad),
-        lerp(&a.velocities_rad_per_s, &b.velocities_rad_per_s),
-    )
+    trajectory.sample_state(t_s).unwrap_or_default()
 }
 
 /// The first joint outside its position limits or beyond `VELOCITY_FAULT_FACTOR` × its
