@@ -176,6 +176,22 @@ fn non_finite(ctx: &str, index: usize, p: &Point3<f64>) -> SurfaceError {
     }
 }
 
+/// The (x, y) bounding box, or None when a coordinate is not finite. Branch-free, so that it
+/// vectorizes: `0 · v` is ±0 for a finite `v` and NaN for ±inf and NaN.
+fn bounding_box(points: &[Point3<f64>]) -> Option<([f64; 2], [f64; 2])> {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    let mut check = 0.0;
+    for p in points {
+        check += p.x * 0.0 + p.y * 0.0 + p.z * 0.0;
+        lo[0] = if p.x < lo[0] { p.x } else { lo[0] };
+        lo[1] = if p.y < lo[1] { p.y } else { lo[1] };
+        hi[0] = if p.x > hi[0] { p.x } else { hi[0] };
+        hi[1] = if p.y > hi[1] { p.y } else { hi[1] };
+    }
+    (check == 0.0).then_some((lo, hi))
+}
+
 /// Checks the points and returns the normalization box.
 pub(crate) fn prepare(points: &[Point3<f64>], model: SurfaceModel, ctx: &str) -> Result<Norm> {
     if points.is_empty() {
@@ -183,15 +199,14 @@ pub(crate) fn prepare(points: &[Point3<f64>], model: SurfaceModel, ctx: &str) ->
             context: ctx.to_string(),
         });
     }
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for (i, p) in points.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(non_finite(ctx, i, p));
-        }
-        lo = [lo[0].min(p.x), lo[1].min(p.y)];
-        hi = [hi[0].max(p.x), hi[1].max(p.y)];
-    }
+    let (lo, hi) = bounding_box(points).ok_or_else(|| {
+        let (i, p) = points
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
+            .unwrap_or((0, &points[0]));
+        non_finite(ctx, i, p)
+    })?;
     let m = model.n_coefficients();
     if points.len() < m {
         return Err(SurfaceError::TooFewPoints {

@@ -20,6 +20,13 @@ pub(crate) const LANES: usize = 4;
 /// Points per block of the accumulation loop (the Chebyshev tables of a block stay in L1).
 const BLOCK: usize = 32;
 
+/// `s + x·y`, fused (one rounding) when `FMA` — only instantiated with `FMA = true` inside
+/// functions compiled with the `fma` target feature, where it is one instruction.
+#[inline(always)]
+fn madd<const FMA: bool>(s: f64, x: f64, y: f64) -> f64 {
+    if FMA { x.mul_add(y, s) } else { s + x * y }
+}
+
 #[inline(always)]
 fn add(a: &mut [f64; LANES], d: [f64; LANES]) {
     for l in 0..LANES {
@@ -29,11 +36,11 @@ fn add(a: &mut [f64; LANES], d: [f64; LANES]) {
 
 /// `Σ_k x_k y_k` over a block, as LANES partial sums kept in registers.
 #[inline(always)]
-fn dot(x: &[f64; BLOCK], y: &[f64; BLOCK]) -> [f64; LANES] {
+fn dot<const FMA: bool>(x: &[f64; BLOCK], y: &[f64; BLOCK]) -> [f64; LANES] {
     let mut s = [0.0; LANES];
     for c in 0..BLOCK / LANES {
         for l in 0..LANES {
-            s[l] += x[c * LANES + l] * y[c * LANES + l];
+            s[l] = madd::<FMA>(s[l], x[c * LANES + l], y[c * LANES + l]);
         }
     }
     s
@@ -53,14 +60,18 @@ fn sum_block(y: &[f64; BLOCK]) -> [f64; LANES] {
 
 /// Two dot products sharing `y` (one load of `y` per two multiply-adds).
 #[inline(always)]
-fn dot2(x0: &[f64; BLOCK], x1: &[f64; BLOCK], y: &[f64; BLOCK]) -> ([f64; LANES], [f64; LANES]) {
+fn dot2<const FMA: bool>(
+    x0: &[f64; BLOCK],
+    x1: &[f64; BLOCK],
+    y: &[f64; BLOCK],
+) -> ([f64; LANES], [f64; LANES]) {
     let mut s0 = [0.0; LANES];
     let mut s1 = [0.0; LANES];
     for c in 0..BLOCK / LANES {
         for l in 0..LANES {
             let yy = y[c * LANES + l];
-            s0[l] += x0[c * LANES + l] * yy;
-            s1[l] += x1[c * LANES + l] * yy;
+            s0[l] = madd::<FMA>(s0[l], x0[c * LANES + l], yy);
+            s1[l] = madd::<FMA>(s1[l], x1[c * LANES + l], yy);
         }
     }
     (s0, s1)
@@ -122,7 +133,41 @@ impl Plan {
 }
 
 /// Accumulates the normal equations over `points` (optionally weighted) in one pass.
+///
+/// On x86-64 CPUs with AVX2 and FMA (detected at run time) the pass runs in a copy compiled for
+/// them: 4-wide fused multiply-adds. Elsewhere it runs the portable copy (SSE2 on x86-64).
+/// The two differ only in rounding (fused vs separate multiply-add), far below the accuracy
+/// check of [`solve`]; on one machine a fit is always bit-for-bit repeatable.
 pub(crate) fn normal_equations(
+    plan: &Plan,
+    points: &[Point3<f64>],
+    weights: Option<&[f64]>,
+    norm: &Norm,
+) -> Normal {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the only precondition of calling a `#[target_feature]` function is that the
+        // CPU has those features, which was just checked.
+        #[allow(unsafe_code)]
+        return unsafe { normal_equations_avx2_fma(plan, points, weights, norm) };
+    }
+    normal_equations_body::<false>(plan, points, weights, norm)
+}
+
+/// [`normal_equations_body`] compiled for AVX2 + FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn normal_equations_avx2_fma(
+    plan: &Plan,
+    points: &[Point3<f64>],
+    weights: Option<&[f64]>,
+    norm: &Norm,
+) -> Normal {
+    normal_equations_body::<true>(plan, points, weights, norm)
+}
+
+#[inline(always)]
+fn normal_equations_body<const FMA: bool>(
     plan: &Plan,
     points: &[Point3<f64>],
     weights: Option<&[f64]>,
@@ -195,7 +240,7 @@ pub(crate) fn normal_equations(
                 tz[q][k] = z[k] * tv[q][k];
             }
         }
-        add(&mut zz, dot(&z, &tz[0]));
+        add(&mut zz, dot::<FMA>(&z, &tz[0]));
         let mut s = 0;
         for &(q, np) in &by_q {
             let y = &tv[q];
@@ -204,14 +249,14 @@ pub(crate) fn normal_equations(
             s += 1;
             let mut p = 1;
             while p + 1 < np {
-                let (d0, d1) = dot2(&tu[p], &tu[p + 1], y);
+                let (d0, d1) = dot2::<FMA>(&tu[p], &tu[p + 1], y);
                 add(&mut acc[s], d0);
                 add(&mut acc[s + 1], d1);
                 s += 2;
                 p += 2;
             }
             if p < np {
-                add(&mut acc[s], dot(&tu[p], y));
+                add(&mut acc[s], dot::<FMA>(&tu[p], y));
                 s += 1;
             }
         }
@@ -222,7 +267,7 @@ pub(crate) fn normal_equations(
             let y = &tz[j0];
             match rhs_order.get(k + 1) {
                 Some(&r1) if plan.mono[r1].1 as usize == j0 && i0 != 0 => {
-                    let (d0, d1) = dot2(&tu[i0], &tu[plan.mono[r1].0 as usize], y);
+                    let (d0, d1) = dot2::<FMA>(&tu[i0], &tu[plan.mono[r1].0 as usize], y);
                     add(&mut accb[r0], d0);
                     add(&mut accb[r1], d1);
                     k += 2;
@@ -231,7 +276,7 @@ pub(crate) fn normal_equations(
                     let d = if i0 == 0 {
                         sum_block(y)
                     } else {
-                        dot(&tu[i0], y)
+                        dot::<FMA>(&tu[i0], y)
                     };
                     add(&mut accb[r0], d);
                     k += 1;
@@ -449,6 +494,53 @@ pub(crate) fn residuals(
         }
         for (k, (r, p)) in res.iter_mut().zip(chunk).enumerate() {
             *r = p.z - acc[k];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::SurfaceModel;
+    use crate::synthetic::SyntheticTrachea;
+
+    /// The dispatched pass (AVX2/FMA where the CPU has it) and the portable pass give the same
+    /// normal equations up to rounding, weighted and unweighted, for a tail block too.
+    #[test]
+    fn dispatched_and_portable_passes_agree() {
+        let pts: Vec<Point3<f64>> = SyntheticTrachea::default()
+            .generate()
+            .points_m
+            .into_iter()
+            .take(10_007)
+            .collect();
+        let w: Vec<f64> = (0..pts.len())
+            .map(|i| 0.25 + (i % 7) as f64 * 0.1)
+            .collect();
+        for name in ["poly55", "poly1010", "poly31"] {
+            let model = SurfaceModel::parse(name).expect("model name");
+            let plan = Plan::new(
+                model.monomials(),
+                model.x_degree as usize,
+                model.y_degree as usize,
+            );
+            let norm = Norm {
+                c: [0.001, -0.002],
+                s: [0.04, 0.02],
+            };
+            for weights in [None, Some(&w[..])] {
+                let a = normal_equations(&plan, &pts, weights, &norm);
+                let b = normal_equations_body::<false>(&plan, &pts, weights, &norm);
+                let scale = b.gram.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in a.gram.iter().zip(&b.gram) {
+                    assert!((x - y).abs() <= 1e-12 * scale, "{name}: gram {x} vs {y}");
+                }
+                let rscale = b.rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in a.rhs.iter().zip(&b.rhs) {
+                    assert!((x - y).abs() <= 1e-12 * rscale, "{name}: rhs {x} vs {y}");
+                }
+                assert!((a.zz - b.zz).abs() <= 1e-12 * b.zz);
+            }
         }
     }
 }
