@@ -451,9 +451,10 @@ fn shade(
     } else {
         pm
     };
-    let lit = !ctx
-        .scene
-        .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
+    let lit = (pm == 0 && vm == 0)
+        || !ctx
+            .scene
+            .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
     let view = -d / d.norm();
     let cos_v = n.dot(&view);
     let cos_l = n.dot(&l);

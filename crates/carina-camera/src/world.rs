@@ -221,7 +221,11 @@ impl RenderScene {
     }
 
     /// True when any selected object lies on `o + t·d` for `t` in `(t_min, t_max)`.
-    #[inline]
+    ///
+    /// Kept out of line: inlined into the per-pixel loop it made the whole render about 1.7×
+    /// slower (`cargo bench -p carina-camera --bench render`), for a call that most shadow
+    /// rays skip (the caller tests the masks first).
+    #[inline(never)]
     pub(crate) fn occluded_masked(
         &self,
         o: &Vector3<f32>,
