@@ -66,8 +66,8 @@ fn bad_scenes_fail_naming_file_and_field() {
         ("type", "cuts = 6", "cuts = \"six\"", "planner.cuts"),
         (
             "range",
-            "wall_thickness_m = 0.0025",
-            "wall_thickness_m = -0.0025",
+            "wall_thickness_m = 0.0016",
+            "wall_thickness_m = -0.0016",
             "tissue.trachea.wall_thickness_m",
         ),
         (

@@ -155,7 +155,7 @@ fn labels_match_voxel_materials_along_each_ray() {
     let k = f.intrinsics;
     let w2t = model.world_from_trachea().inverse();
     let vs = model.grid().voxel_size_m();
-    let (mut tissue_px, mut checked_bg) = (0, 0);
+    let (mut tissue_px, mut checked_bg, mut edge_px) = (0, 0, 0);
     for v in 0..k.height_px {
         for u in 0..k.width_px {
             let i = (v * k.width_px + u) as usize;
@@ -179,11 +179,22 @@ fn labels_match_voxel_materials_along_each_ray() {
                     !model.material_at_point(&at(t - eps)).is_tissue(),
                     "tissue before the hit at ({u}, {v})"
                 );
+            } else if label != 0 {
+                // A ray that grazes a voxel edge or corner: the sample just past the hit can
+                // fall in the neighbouring air voxel. Then a voxel within 0.05 voxel of the
+                // hit point must carry the label, and such pixels must be rare.
+                let p = at(t);
+                let d = 0.05 * vs;
+                let near = [-d, d].iter().any(|&s| {
+                    (0..3).any(|a| {
+                        let mut q = p;
+                        q[a] += s;
+                        Surface::from_material(model.material_at_point(&q)).label() as u8 == label
+                    })
+                });
+                assert!(near, "pixel ({u}, {v}) labelled {label} over {inside:?}");
+                edge_px += 1;
             } else {
-                assert_eq!(
-                    label, 0,
-                    "pixel ({u}, {v}) labelled {label} over {inside:?}"
-                );
                 // Background pixels: no tissue anywhere along the ray before the hit.
                 if (u + v) % 9 == 0 && t.is_finite() {
                     checked_bg += 1;
@@ -201,8 +212,10 @@ fn labels_match_voxel_materials_along_each_ray() {
         }
     }
     eprintln!(
-        "labels: {tissue_px} tissue pixels match their voxels; {checked_bg} background rays marched"
+        "labels: {tissue_px} tissue pixels match their voxels; {edge_px} graze a voxel edge; \
+         {checked_bg} background rays marched"
     );
+    assert!(edge_px * 200 < tissue_px, "{edge_px} edge pixels");
     assert!(
         tissue_px > 5_000 && checked_bg > 1_000,
         "{tissue_px} {checked_bg}"

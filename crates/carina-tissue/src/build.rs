@@ -172,7 +172,7 @@ pub(crate) fn build_grid(cfg: &TissueConfig, seed: u64) -> Result<(VoxelGrid, Tu
 
 /// A random tissue model within the paper's ranges (all lengths in m):
 /// base 70–80 × 48–55 × 10–14 mm; pipe 70–75 mm long (≤ base length), inner radius 9–12 mm,
-/// wall 2.0–3.2 mm, hole radius 55–80 % of the inner radius; tumor diameter 16–24 mm, height
+/// wall 1.4–1.7 mm, hole radius 55–80 % of the inner radius; tumor diameter 16–24 mm, height
 /// 50–100 % of the inner radius, eccentricity 0–0.6, 0–5 lobes of amplitude 0.05–0.2, noise
 /// 0.03–0.15; voxel 0.25 mm; pose at the world origin. Deterministic in `seed`.
 pub fn random_config(seed: u64) -> TissueConfig {
@@ -186,7 +186,7 @@ pub fn random_config(seed: u64) -> TissueConfig {
     let trachea = TracheaConfig {
         length_m: rng.random_range(0.070f64..0.075).min(base.length_m),
         inner_radius_m: inner,
-        wall_thickness_m: rng.random_range(0.0020..0.0032),
+        wall_thickness_m: rng.random_range(0.0014..0.0017),
         hole_radius_m: inner * rng.random_range(0.55..0.80),
     };
     let lobes = rng.random_range(0..=5u32);

@@ -97,50 +97,61 @@ fn built_tumor_matches_the_analytic_clipped_ellipsoid_within_1_percent() {
 }
 
 /// A straight pass at constant height inside solid base tissue removes the Steiner volume of
-/// the swept active segment: V = 2·r·L·D + π·r²·(L + D) + 4/3·π·r³.
+/// the swept active segment: V = 2·r·L·D + π·r²·(L + D) + 4/3·π·r³. The voxel count of one
+/// pass aliases by about ±2 % against the 0.25 mm lattice (a 1 mm kerf is four voxels across),
+/// so each configuration is cut at four sub-voxel offsets and the mean is compared.
 #[test]
 fn straight_cut_removes_the_expected_slab_within_2_percent() {
     let sc = scene("model_1");
     let c = CauteryConfig::default();
     let g = Geometry::of(&sc.tissue);
     for (steps, active) in [(true, 0.002), (false, 0.0), (true, 0.0)] {
-        let mut m = TissueModel::from_config(&sc.tissue, sc.seed).unwrap();
         let cc = CauteryConfig {
             active_length_m: active,
             ..c
         };
-        let z = g.block_bottom_z_m + 0.004;
-        let y = g.outer_radius_m + 0.003;
-        // Slightly oblique in y (so the lattice does not alias the kerf), constant height.
-        let pts = [Point3::new(-0.01, y, z), Point3::new(0.01, y + 0.008, z)];
-        let removed = if steps {
-            drive(&mut m, &pts, Vector3::z(), c.power_w, c.speed_m_per_s, &cc)
-        } else {
-            m.ablate_segment(
-                pts[0],
-                pts[1],
-                Vector3::z(),
-                c.power_w,
-                c.speed_m_per_s,
-                &cc,
-            )
-            .unwrap()
-            .removed_total_mm3()
-        };
-        let r = KerfModel::new(c.power_w, c.speed_m_per_s, &cc).kerf_radius_m * 1e3;
-        let (l, d) = (active * 1e3, (pts[1] - pts[0]).norm() * 1e3);
-        let exact = 2.0 * r * l * d + PI * r * r * (l + d) + 4.0 / 3.0 * PI * r.powi(3);
-        let err = (removed / exact - 1.0).abs();
+        let mut removed_sum = 0.0;
+        let offsets_m = [0.0, 0.000_07, 0.000_13, 0.000_19];
+        let mut exact = 0.0;
+        for off in offsets_m {
+            let mut m = TissueModel::from_config(&sc.tissue, sc.seed).unwrap();
+            let z = g.block_bottom_z_m + 0.004 + off;
+            let y = g.outer_radius_m + 0.003 + off;
+            // Slightly oblique in y (so the lattice does not alias the kerf), constant height.
+            let pts = [Point3::new(-0.01, y, z), Point3::new(0.01, y + 0.008, z)];
+            let removed = if steps {
+                drive(&mut m, &pts, Vector3::z(), c.power_w, c.speed_m_per_s, &cc)
+            } else {
+                m.ablate_segment(
+                    pts[0],
+                    pts[1],
+                    Vector3::z(),
+                    c.power_w,
+                    c.speed_m_per_s,
+                    &cc,
+                )
+                .unwrap()
+                .removed_total_mm3()
+            };
+            let r = KerfModel::new(c.power_w, c.speed_m_per_s, &cc).kerf_radius_m * 1e3;
+            let (l, d) = (active * 1e3, (pts[1] - pts[0]).norm() * 1e3);
+            exact = 2.0 * r * l * d + PI * r * r * (l + d) + 4.0 / 3.0 * PI * r.powi(3);
+            // One pass alone is within the lattice's aliasing.
+            assert!((removed / exact - 1.0).abs() < 0.04, "{removed} vs {exact}");
+            removed_sum += removed;
+            // Constant-height cut: every removed voxel was base, and the cut log agrees.
+            let base_lost = m.initial_volume_mm3(Material::Base)
+                - m.volume_mm3(Material::Base)
+                - m.volume_mm3(Material::Char);
+            assert!((base_lost - removed).abs() < 1e-6);
+        }
+        let mean = removed_sum / offsets_m.len() as f64;
+        let err = (mean / exact - 1.0).abs();
         assert!(
             err < 0.02,
-            "active {active}: {removed} vs {exact} mm³ ({:.2} %)",
+            "active {active}: mean {mean} vs {exact} mm³ ({:.2} %)",
             err * 100.0
         );
-        // Constant-height cut: every removed voxel was base, and the cut log agrees.
-        let base_lost = m.initial_volume_mm3(Material::Base)
-            - m.volume_mm3(Material::Base)
-            - m.volume_mm3(Material::Char);
-        assert!((base_lost - removed).abs() < 1e-6);
     }
 }
 
@@ -236,34 +247,43 @@ fn cut_1mm_above_the_surface_never_perforates() {
 }
 
 /// A tip path 1 mm below the lumen surface cuts `1 mm + r_k` ≈ 1.95 mm deep with the default
-/// cautery: it perforates every wall thinner than that (checked on thin-walled variants of
-/// random models), and on the shipped 2.2–3.0 mm walls it leaves well under the nominal wall.
+/// cautery, through every wall of the shipped models and of the generator's range (1.4–1.7 mm).
 #[test]
-fn cut_1mm_below_the_surface_perforates_thin_walls_and_thins_the_rest() {
-    for seed in 0..6u64 {
-        let mut cfg = random_config(seed);
-        cfg.trachea.wall_thickness_m = 0.0012 + 0.0001 * seed as f64;
-        let mut m = TissueModel::from_config(&cfg, seed).unwrap();
+fn cut_1mm_below_the_surface_always_perforates() {
+    let mut cfgs: Vec<_> = (1..=5)
+        .map(|i| scene(&format!("model_{i}")).tissue)
+        .collect();
+    cfgs.extend((0..8).map(random_config));
+    for (n, cfg) in cfgs.iter().enumerate() {
+        let mut m = TissueModel::from_config(cfg, n as u64).unwrap();
         cut_at_offset(&mut m, -0.001);
         let s = m.summary(&CutGoal { offset_m: 0.001 });
         assert!(
             s.perforated,
-            "seed {seed}: wall {} mm not perforated",
+            "model {n}: wall {} mm not perforated at -1 mm",
             cfg.trachea.wall_thickness_m * 1e3
         );
         assert!(s.perforated_area_mm2 > 1.0 && s.trachea_volume_removed_mm3 > 10.0);
+        assert_eq!(s.min_wall_thickness_mm, 0.0, "model {n}");
     }
-    for i in 1..=5 {
-        let sc = scene(&format!("model_{i}"));
-        let mut m = TissueModel::from_scene(&sc).unwrap();
+}
+
+/// The same cut on a wall thicker than the cut depth leaves what the kerf model predicts
+/// (nominal − 1 mm − r_k): the perforation above is the cut depth, not an artefact.
+#[test]
+fn cut_1mm_below_a_thick_wall_leaves_the_predicted_remainder() {
+    for wall_m in [0.0025, 0.0030] {
+        let mut cfg = scene("model_1").tissue;
+        cfg.trachea.wall_thickness_m = wall_m;
+        let mut m = TissueModel::from_config(&cfg, 1).unwrap();
         cut_at_offset(&mut m, -0.001);
         let s = m.summary(&CutGoal { offset_m: 0.001 });
+        assert!(!s.perforated, "{wall_m} m wall perforated");
         let expect_left = s.nominal_wall_thickness_mm - 1.0 - 0.946;
         assert!(
             (s.min_wall_thickness_mm - expect_left).abs() < 0.35,
-            "model_{i}: {} mm left, expected ≈ {expect_left}",
+            "{wall_m} m wall: {} mm left, expected ≈ {expect_left}",
             s.min_wall_thickness_mm
         );
-        assert!(s.trachea_volume_removed_mm3 > 10.0);
     }
 }

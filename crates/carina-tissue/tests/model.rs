@@ -25,7 +25,21 @@ fn shipped_scenes_build_with_plausible_volumes() {
             (300.0..4000.0).contains(&tumor),
             "model_{i}: tumor {tumor} mm³"
         );
-        assert!(m.initial_volume_mm3(Material::Trachea) > 5000.0);
+        // The half-shell π/2·(R² − r²)·L less the hole (a disc of the hole radius through the
+        // wall), within 5 %.
+        let t = &sc.tissue.trachea;
+        let (r, big) = (
+            t.inner_radius_m * 1e3,
+            (t.inner_radius_m + t.wall_thickness_m) * 1e3,
+        );
+        let hole =
+            std::f64::consts::PI * (t.hole_radius_m * 1e3).powi(2) * t.wall_thickness_m * 1e3;
+        let shell = std::f64::consts::FRAC_PI_2 * (big * big - r * r) * t.length_m * 1e3 - hole;
+        let trachea = m.initial_volume_mm3(Material::Trachea);
+        assert!(
+            (trachea / shell - 1.0).abs() < 0.05,
+            "model_{i}: trachea {trachea} mm³ vs {shell}"
+        );
         let top = m.column_top_z(0.0, 0.0).unwrap();
         let want = -sc.tissue.trachea.inner_radius_m + sc.tissue.tumor.height_m;
         assert!(
@@ -33,7 +47,9 @@ fn shipped_scenes_build_with_plausible_volumes() {
             "model_{i}: top {top} vs {want}"
         );
         // The true surface, the labels and the queries agree.
-        let y = sc.tissue.trachea.inner_radius_m * 0.95;
+        // At |y| = 0.7 r a 0.5 mm vertical step is ≈ 0.36 mm along the normal: more than half a
+        // voxel diagonal, whatever the lattice offset.
+        let y = sc.tissue.trachea.inner_radius_m * 0.7;
         let zs = m.trachea_surface_z(0.03, y).unwrap();
         assert_eq!(
             m.material_at_point(&Point3::new(0.03, y, zs - 0.0008)),
@@ -41,7 +57,8 @@ fn shipped_scenes_build_with_plausible_volumes() {
         );
         assert_eq!(
             m.material_at_point(&Point3::new(0.03, y, zs + 0.0005)),
-            Material::Air
+            Material::Air,
+            "model_{i}: y {y} zs {zs}"
         );
         assert_eq!(m.trachea_surface_z(0.0, 0.05), None);
         let s = m.summary(&CutGoal { offset_m: 0.001 });
