@@ -1,9 +1,12 @@
 //! Render speed of model_1 at 1224 × 1024 (2 × 2 mode): frames/s (1 / time) and rays/s
 //! (criterion's element throughput; rays = primary + projector rays of one frame), with 2
-//! threads and with 1 thread.
+//! threads and with 1 thread; the same view mid-procedure (gripper jaws and cautery tool in
+//! view) with 2 threads.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
-use carina_camera::{RenderOptions, SyntheticCamera, scene_world};
+use carina_camera::{RenderOptions, SyntheticCamera, cautery_tool, gripper_jaws, scene_world};
+use carina_core::Pose;
+use carina_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use carina_core::scene::{CameraResolution, Scene};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::path::Path;
@@ -36,6 +39,51 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+    // Mid-procedure: the gripper jaws holding the tumor's proximal end and the cautery tool at
+    // the tumor, pitched 28.3° — both in view and casting shadows on the tissue.
+    let mut busy = world.clone();
+    let grip = Pose::from_parts(
+        Translation3::new(-0.012, 0.0, 0.004),
+        UnitQuaternion::identity(),
+    );
+    for (i, jaw) in gripper_jaws(&grip, 0.006).into_iter().enumerate() {
+        busy.add_primitive(jaw, &format!("jaw {i}")).unwrap();
+    }
+    let pitch = 28.3_f64.to_radians();
+    let handle = Vector3::new(pitch.cos(), 0.0, pitch.sin());
+    for (i, p) in cautery_tool(Point3::new(0.004, 0.0, -0.004), handle)
+        .into_iter()
+        .enumerate()
+    {
+        busy.add_primitive(p, &format!("tool {i}")).unwrap();
+    }
+    let busy_rays = cam
+        .capture(
+            &busy,
+            &RenderOptions {
+                threads: 1,
+                seed: 1,
+            },
+        )
+        .unwrap()
+        .stats
+        .rays;
+    let mut g = c.benchmark_group("render_model_1_1224x1024_gripper_and_tool");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(busy_rays));
+    g.bench_function("2_threads", |b| {
+        b.iter(|| {
+            cam.capture(
+                &busy,
+                &RenderOptions {
+                    threads: 2,
+                    seed: 1,
+                },
+            )
+            .unwrap()
+        })
+    });
     g.finish();
     let mut g = c.benchmark_group("scene_build_model_1");
     g.sample_size(10);
