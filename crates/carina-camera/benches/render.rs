@@ -4,12 +4,23 @@
 //! view) with 2 threads.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
-use carina_camera::{RenderOptions, SyntheticCamera, cautery_tool, gripper_jaws, scene_world};
+use carina_camera::{
+    RenderOptions, RenderScene, SyntheticCamera, cautery_tool, gripper_jaws, scene_world,
+};
 use carina_core::Pose;
 use carina_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use carina_core::scene::{CameraResolution, Scene};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::path::Path;
+
+/// Rays (primary + projector) of one frame of `world`.
+fn rays_of(cam: &SyntheticCamera, world: &RenderScene) -> u64 {
+    let opts = RenderOptions {
+        threads: 1,
+        seed: 1,
+    };
+    cam.capture(world, &opts).unwrap().stats.rays
+}
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml");
@@ -17,17 +28,7 @@ fn bench(c: &mut Criterion) {
     scene.camera.resolution = CameraResolution::Sub2x2;
     let world = scene_world(&scene).unwrap();
     let cam = SyntheticCamera::from_scene(&scene, None).unwrap();
-    let rays = cam
-        .capture(
-            &world,
-            &RenderOptions {
-                threads: 1,
-                seed: 1,
-            },
-        )
-        .unwrap()
-        .stats
-        .rays;
+    let rays = rays_of(&cam, &world);
     let mut g = c.benchmark_group("render_model_1_1224x1024");
     g.sample_size(10);
     g.throughput(Throughput::Elements(rays));
@@ -58,17 +59,7 @@ fn bench(c: &mut Criterion) {
     {
         busy.add_primitive(p, &format!("tool {i}")).unwrap();
     }
-    let busy_rays = cam
-        .capture(
-            &busy,
-            &RenderOptions {
-                threads: 1,
-                seed: 1,
-            },
-        )
-        .unwrap()
-        .stats
-        .rays;
+    let busy_rays = rays_of(&cam, &busy);
     let mut g = c.benchmark_group("render_model_1_1224x1024_gripper_and_tool");
     g.sample_size(10);
     g.throughput(Throughput::Elements(busy_rays));
