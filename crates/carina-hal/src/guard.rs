@@ -10,23 +10,27 @@ use nalgebra::Point3;
 /// Relative slack on limits, so that a trajectory planned exactly at a limit passes.
 const LIMIT_SLACK: f64 = 1e-9;
 
-/// Refuses trajectories outside joint position or velocity limits (stated velocities and
-/// velocities implied by consecutive samples).
-pub struct JointLimitGuard<A> {
-    inner: A,
-    limits: JointLimits,
+/// A rule a guard applies to every trajectory before it reaches the arm.
+pub trait TrajectoryCheck: Send + Sync {
+    /// Ok when `trajectory` may be sent; otherwise the error names the limit and the sample.
+    fn check(&self, trajectory: &Trajectory) -> Result<()>;
+    /// The joint limits the guarded arm reports; `None` keeps the inner arm's.
+    fn joint_limits(&self) -> Option<JointLimits> {
+        None
+    }
 }
 
-impl<A: Arm> JointLimitGuard<A> {
-    /// Guards `inner` with its own reported limits.
-    pub fn new(inner: A) -> Self {
-        let limits = inner.joint_limits();
-        Self { inner, limits }
-    }
+/// An arm behind a [`TrajectoryCheck`]: every trajectory is checked before it is sent; state,
+/// status and stop pass straight through.
+pub struct Guarded<A, C> {
+    inner: A,
+    rule: C,
+}
 
-    /// Guards `inner` with tighter limits (e.g. a procedure's own velocity cap).
-    pub fn with_limits(inner: A, limits: JointLimits) -> Self {
-        Self { inner, limits }
+impl<A, C> Guarded<A, C> {
+    /// Guards `inner` with `rule`.
+    pub fn from_parts(inner: A, rule: C) -> Self {
+        Self { inner, rule }
     }
 
     /// The wrapped arm.
@@ -34,9 +38,72 @@ impl<A: Arm> JointLimitGuard<A> {
         &self.inner
     }
 
-    /// Checks a trajectory against the limits without sending it.
+    /// The rule.
+    pub fn rule(&self) -> &C {
+        &self.rule
+    }
+}
+
+impl<A: Arm, C: TrajectoryCheck> Guarded<A, C> {
+    /// Checks a trajectory as [`Arm::send_trajectory`] would, without sending it.
     pub fn check(&self, trajectory: &Trajectory) -> Result<()> {
+        self.rule.check(trajectory)
+    }
+}
+
+impl<A: Arm, C: TrajectoryCheck> Arm for Guarded<A, C> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn joint_limits(&self) -> JointLimits {
+        self.rule
+            .joint_limits()
+            .unwrap_or_else(|| self.inner.joint_limits())
+    }
+    fn joint_state(&self) -> Result<JointState> {
+        self.inner.joint_state()
+    }
+    fn send_trajectory(&self, trajectory: &Trajectory) -> Result<MotionId> {
+        self.rule.check(trajectory)?;
+        self.inner.send_trajectory(trajectory)
+    }
+    fn motion_status(&self, id: MotionId) -> Result<MotionStatus> {
+        self.inner.motion_status(id)
+    }
+    fn stop(&self) -> Result<()> {
+        self.inner.stop()
+    }
+}
+
+/// Refuses trajectories outside joint position or velocity limits (stated velocities and
+/// velocities implied by consecutive samples).
+pub type JointLimitGuard<A> = Guarded<A, JointLimitCheck>;
+
+/// The rule of [`JointLimitGuard`]; the guarded arm reports these limits.
+#[derive(Debug, Clone)]
+pub struct JointLimitCheck {
+    limits: JointLimits,
+}
+
+impl TrajectoryCheck for JointLimitCheck {
+    fn check(&self, trajectory: &Trajectory) -> Result<()> {
         check_joint_limits(&self.limits, trajectory)
+    }
+    fn joint_limits(&self) -> Option<JointLimits> {
+        Some(self.limits.clone())
+    }
+}
+
+impl<A: Arm> JointLimitGuard<A> {
+    /// Guards `inner` with its own reported limits.
+    pub fn new(inner: A) -> Self {
+        let limits = inner.joint_limits();
+        Self::with_limits(inner, limits)
+    }
+
+    /// Guards `inner` with tighter limits (e.g. a procedure's own velocity cap).
+    pub fn with_limits(inner: A, limits: JointLimits) -> Self {
+        Self::from_parts(inner, JointLimitCheck { limits })
     }
 }
 
@@ -84,28 +151,6 @@ fn velocity_ok(limits: &JointLimits, sample: usize, j: usize, v: f64) -> Result<
     Ok(())
 }
 
-impl<A: Arm> Arm for JointLimitGuard<A> {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn joint_limits(&self) -> JointLimits {
-        self.limits.clone()
-    }
-    fn joint_state(&self) -> Result<JointState> {
-        self.inner.joint_state()
-    }
-    fn send_trajectory(&self, trajectory: &Trajectory) -> Result<MotionId> {
-        self.check(trajectory)?;
-        self.inner.send_trajectory(trajectory)
-    }
-    fn motion_status(&self, id: MotionId) -> Result<MotionStatus> {
-        self.inner.motion_status(id)
-    }
-    fn stop(&self) -> Result<()> {
-        self.inner.stop()
-    }
-}
-
 /// An axis-aligned box in the world frame the tool must stay inside.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorkspaceBox {
@@ -126,8 +171,10 @@ impl WorkspaceBox {
 
 /// Refuses trajectories whose tool point leaves a world-frame box or exceeds a tool speed.
 /// Between samples the joint path is subdivided so no step exceeds `max_joint_step_rad`.
-pub struct WorkspaceGuard<A, K> {
-    inner: A,
+pub type WorkspaceGuard<A, K> = Guarded<A, WorkspaceCheck<K>>;
+
+/// The rule of [`WorkspaceGuard`].
+pub struct WorkspaceCheck<K> {
     kinematics: K,
     world_from_base: Pose,
     workspace: WorkspaceBox,
@@ -138,34 +185,47 @@ pub struct WorkspaceGuard<A, K> {
 impl<A: Arm, K: ForwardKinematics> WorkspaceGuard<A, K> {
     /// Guards `inner`; `kinematics` maps joints to `base_from_tcp`.
     pub fn new(inner: A, kinematics: K, world_from_base: Pose, workspace: WorkspaceBox) -> Self {
-        Self {
+        Self::from_parts(
             inner,
-            kinematics,
-            world_from_base,
-            workspace,
-            max_tool_speed_m_per_s: None,
-            max_joint_step_rad: 0.01,
-        }
+            WorkspaceCheck {
+                kinematics,
+                world_from_base,
+                workspace,
+                max_tool_speed_m_per_s: None,
+                max_joint_step_rad: 0.01,
+            },
+        )
     }
 
     /// Adds a tool speed cap (m/s), e.g. the procedure's cut speed.
     pub fn with_max_tool_speed(mut self, max_tool_speed_m_per_s: f64) -> Self {
-        self.max_tool_speed_m_per_s = Some(max_tool_speed_m_per_s);
+        self.rule.max_tool_speed_m_per_s = Some(max_tool_speed_m_per_s);
         self
     }
+}
 
-    /// The wrapped arm.
-    pub fn inner(&self) -> &A {
-        &self.inner
-    }
-
+impl<K: ForwardKinematics> WorkspaceCheck<K> {
     fn tool_in_world(&self, q: &[f64]) -> Point3<f64> {
         let pose = self.world_from_base * self.kinematics.base_from_tcp(q);
         Point3::from(pose.translation.vector)
     }
 
-    /// Checks a trajectory without sending it.
-    pub fn check(&self, trajectory: &Trajectory) -> Result<()> {
+    fn check_point(&self, sample: usize, tool: &Point3<f64>) -> Result<()> {
+        match self.workspace.violation(tool) {
+            Some((axis, lower_m, upper_m)) => Err(HalError::Workspace {
+                sample,
+                position_m: [tool.x, tool.y, tool.z],
+                axis,
+                lower_m,
+                upper_m,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl<K: ForwardKinematics> TrajectoryCheck for WorkspaceCheck<K> {
+    fn check(&self, trajectory: &Trajectory) -> Result<()> {
         trajectory.validate(self.kinematics.dof())?;
         let mut prev: Option<&[f64]> = None;
         for (s, p) in trajectory.points.iter().enumerate() {
@@ -194,41 +254,6 @@ impl<A: Arm, K: ForwardKinematics> WorkspaceGuard<A, K> {
             Some(cap) => check_tool_speed(&self.kinematics, trajectory, cap),
             None => Ok(()),
         }
-    }
-
-    fn check_point(&self, sample: usize, tool: &Point3<f64>) -> Result<()> {
-        match self.workspace.violation(tool) {
-            Some((axis, lower_m, upper_m)) => Err(HalError::Workspace {
-                sample,
-                position_m: [tool.x, tool.y, tool.z],
-                axis,
-                lower_m,
-                upper_m,
-            }),
-            None => Ok(()),
-        }
-    }
-}
-
-impl<A: Arm, K: ForwardKinematics> Arm for WorkspaceGuard<A, K> {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn joint_limits(&self) -> JointLimits {
-        self.inner.joint_limits()
-    }
-    fn joint_state(&self) -> Result<JointState> {
-        self.inner.joint_state()
-    }
-    fn send_trajectory(&self, trajectory: &Trajectory) -> Result<MotionId> {
-        self.check(trajectory)?;
-        self.inner.send_trajectory(trajectory)
-    }
-    fn motion_status(&self, id: MotionId) -> Result<MotionStatus> {
-        self.inner.motion_status(id)
-    }
-    fn stop(&self) -> Result<()> {
-        self.inner.stop()
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::Result;
 use crate::camera::CaptureCamera;
 use crate::config::{CellConfig, GripperConfig, RobotConfig};
-use crate::guard::CutSpeedGuard;
+use crate::guard::{CutSpeedGuard, cut_speed_guard};
 use crate::io::{DigitalOutputGripper, ManualGripper, UrCautery};
 use crate::robot::{LinkConfig, RobotReport, UrRobot, inspect};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
@@ -152,7 +152,7 @@ pub fn guard_arm(
         },
     )
     .with_max_tool_speed(s.max_tool_speed_m_per_s);
-    CutSpeedGuard::new(ws, SharedFk(fk), cautery, s.max_cut_speed_m_per_s)
+    cut_speed_guard(ws, SharedFk(fk), cautery, s.max_cut_speed_m_per_s)
 }
 
 /// The connected, guarded cell.
