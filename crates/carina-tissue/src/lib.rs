@@ -63,6 +63,7 @@
 //! * **Perforation** (`perforated`, `min_wall_thickness_mm`): the wall is sampled along radial
 //!   lines (one per voxel of lumen surface, outside the hole); a line with no wall tissue left
 //!   (char counts as wall) is a perforation — the cut went through the full wall thickness.
+//!   The smallest remaining thickness over all lines is reported too.
 //!
 //!   Wall thickness is a scene parameter. The shipped models and [`random_config`] use
 //!   1.4–1.7 mm (the paper gives none). That is a decision, not a measurement: at the paper's
@@ -70,7 +71,6 @@
 //!   ≈ 1.95 mm deep. Walls this thin make a 1 mm error toward the trachea a perforation, while
 //!   the planned +1 mm clearance leaves the wall whole. A thicker wall (real porcine rings can
 //!   be thicker) is one field in the scene; it only makes the model more forgiving.
-//!   The smallest remaining thickness over all lines is reported too.
 //! * **Lumen reopening** (`lumen_reopening_pct`): the clinical criterion (Mudambi et al.
 //!   2017: > 50 % of the nominal diameter). Per cross-section of the half-pipe,
 //!   `100·√(A_free / A_lumen)`, the free area's equivalent diameter over the nominal one

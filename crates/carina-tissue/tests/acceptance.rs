@@ -272,6 +272,9 @@ fn cut_1mm_below_the_surface_always_perforates() {
 /// (nominal − 1 mm − r_k): the perforation above is the cut depth, not an artefact.
 #[test]
 fn cut_1mm_below_a_thick_wall_leaves_the_predicted_remainder() {
+    // `cut_at_offset` cuts with the default cautery.
+    let c = CauteryConfig::default();
+    let r_k_mm = KerfModel::new(c.power_w, c.speed_m_per_s, &c).kerf_radius_m * 1e3;
     for wall_m in [0.0025, 0.0030] {
         let mut cfg = scene("model_1").tissue;
         cfg.trachea.wall_thickness_m = wall_m;
@@ -279,7 +282,7 @@ fn cut_1mm_below_a_thick_wall_leaves_the_predicted_remainder() {
         cut_at_offset(&mut m, -0.001);
         let s = m.summary(&CutGoal { offset_m: 0.001 });
         assert!(!s.perforated, "{wall_m} m wall perforated");
-        let expect_left = s.nominal_wall_thickness_mm - 1.0 - 0.946;
+        let expect_left = s.nominal_wall_thickness_mm - 1.0 - r_k_mm;
         assert!(
             (s.min_wall_thickness_mm - expect_left).abs() < 0.35,
             "{wall_m} m wall: {} mm left, expected ≈ {expect_left}",
