@@ -6,6 +6,7 @@
 
 pub mod camera;
 pub mod cloud;
+pub mod detection;
 pub mod error;
 pub mod frame;
 pub mod image;
@@ -18,6 +19,7 @@ pub mod scene;
 
 pub use camera::{CameraIntrinsics, RgbdFrame};
 pub use cloud::PointCloud;
+pub use detection::{DetectionClass, LabeledBox};
 pub use error::{CoreError, Result};
 pub use frame::Frame;
 pub use image::{Box2, Mask};

@@ -1,28 +1,8 @@
 //! The supervisor: the person (or simulated expert) who approves segmentations and cuts.
 
-use carina_core::{Box2, CutPath, RgbdFrame};
+pub use carina_core::detection::{DetectionClass, LabeledBox};
+use carina_core::{CutPath, RgbdFrame};
 use serde::{Deserialize, Serialize};
-
-/// Detection classes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DetectionClass {
-    /// The trachea.
-    Trachea,
-    /// The tumor.
-    Tumor,
-}
-
-/// A box with its class and detector score.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LabeledBox {
-    /// Class.
-    pub class: DetectionClass,
-    /// Box in pixels.
-    pub bbox: Box2,
-    /// Detector score in [0, 1] (1 for a box the supervisor drew).
-    pub score: f64,
-}
 
 /// What the supervisor is shown before segmentation.
 #[derive(Debug, Clone, Copy)]

@@ -1,0 +1,1 @@
+//! carina-perception (being written).

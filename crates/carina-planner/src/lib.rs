@@ -1,0 +1,1 @@
+//! carina-planner (being written).

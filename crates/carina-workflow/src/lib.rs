@@ -1,0 +1,1 @@
+//! carina-workflow (being written).
