@@ -4,9 +4,10 @@
 CARGO ?= cargo
 VENV  ?= .venv
 PY    := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
 SCENE ?= scenes/model_1.toml
 
-.PHONY: test trial trials lint venv oracle bench fit-study help
+.PHONY: test trial trials lint venv oracle bench fit-study models help
 
 help:
 	@echo "make trial   - run the main job on $(SCENE)"
@@ -14,19 +15,23 @@ help:
 	@echo "make lint    - rustfmt + clippy -D warnings"
 	@echo "make bench   - criterion benchmarks"
 
-# The main job: a scripted six-cut resection on the simulated cell (see README).
-trial:
-	$(CARGO) run --release -p carina -- scripted $(SCENE) --captures
+# The main job: the six-cut resection workflow on the simulated cell (see README).
+trial: $(STAMP)
+	$(CARGO) run --release -p carina -- trial $(SCENE) --captures
 
 # The same on all five shipped models.
-trials:
-	for s in scenes/model_*.toml; do $(CARGO) run --release -q -p carina -- scripted $$s || exit 1; done
+trials: $(STAMP)
+	for s in scenes/model_*.toml; do $(CARGO) run --release -q -p carina -- trial $$s || exit 1; done
 
 fit-study:
 	$(CARGO) run --release -q -p carina -- fit-study datasets/trachea_clouds
 
-test:
-	$(CARGO) test --workspace
+# ONNX Runtime comes from the onnxruntime wheel in $(VENV); its path is exported so that the
+# perception tests (and anything else using carina-perception) load that exact file.
+ORT_DYLIB = $$(ls $(CURDIR)/$(VENV)/lib/python3*/site-packages/onnxruntime/capi/libonnxruntime.so* | head -n 1)
+
+test: $(STAMP)
+	export CARINA_ORT_DYLIB="$(ORT_DYLIB)" && $(CARGO) test --workspace
 	$(MAKE) oracle
 
 lint:
@@ -34,14 +39,23 @@ lint:
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 # Python tools used only as independent oracles and baselines (never by the binary).
-STAMP := $(VENV)/.installed
-
 $(STAMP): requirements-dev.txt
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+# Regenerates the training data (seeds 11 and 12; the test set datasets/synthetic_small is seed
+# 2026) and retrains/exports models/*.onnx with numpy (see models/README.md).
+TRAIN_DATA := target/train_data
+models: $(STAMP)
+	rm -rf $(TRAIN_DATA)/train_s11 $(TRAIN_DATA)/val_s12
+	$(CARGO) run --release -q -p carina -- dataset generate --scenes 160 --seed 11 --resolution 4x4 --out $(TRAIN_DATA)/train_s11
+	$(CARGO) run --release -q -p carina -- dataset generate --scenes 24 --seed 12 --resolution 4x4 --out $(TRAIN_DATA)/val_s12
+	cd training && $(CURDIR)/$(PY) -u train.py --train $(CURDIR)/$(TRAIN_DATA)/train_s11 \
+	  --val $(CURDIR)/$(TRAIN_DATA)/val_s12 --test $(CURDIR)/datasets/synthetic_small \
+	  --out $(CURDIR)/models --cache $(CURDIR)/$(TRAIN_DATA)/cache
 
 # Independent oracles: each compares our code with a third-party implementation.
 oracle: $(STAMP)

@@ -2,6 +2,7 @@
 
 mod cli;
 mod scripted;
+mod trial;
 
 fn main() -> std::process::ExitCode {
     cli::main()

@@ -7,6 +7,7 @@ pub mod hw;
 pub mod robot;
 pub mod scene;
 pub mod scripted;
+pub mod trial;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -41,6 +42,10 @@ pub enum Command {
     /// Open-loop scripted resection on the simulated cell: cuts planned on the ground-truth
     /// trachea surface, executed through the hal traits; writes summary.json and cycles.csv.
     Scripted(scripted::ScriptedArgs),
+    /// The resection workflow: perception, surface fit, planner, supervisor and the
+    /// Reach-in / Resect / Retract cycle, on the simulated cell (a scene) or the real UR cell
+    /// (`--backend ur --config cell.toml`); writes summary.json and cycles.csv.
+    Trial(trial::TrialArgs),
 }
 
 /// Parses the command line, runs it, and turns errors into a message and exit code 1.
@@ -54,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Dataset(a) => dataset::run(a),
         Command::Hw(a) => hw::run(a),
         Command::Scripted(a) => scripted::run(a),
+        Command::Trial(a) => trial::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

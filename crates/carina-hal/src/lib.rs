@@ -12,6 +12,7 @@ pub mod guard;
 pub mod safety;
 pub mod sequence;
 pub mod supervisor;
+pub mod terminal;
 pub mod traits;
 
 #[cfg(feature = "testing")]
@@ -21,4 +22,5 @@ pub use error::{HalError, Result};
 pub use supervisor::{
     CutReview, Decision, DetectionClass, LabeledBox, SegmentationReview, Supervisor,
 };
+pub use terminal::{LineSource, StdinLines, TerminalSupervisor};
 pub use traits::{Arm, Cautery, Clock, Gripper, MotionId, MotionStatus, RgbdCamera};

@@ -1,1 +1,93 @@
-//! carina-perception (being written).
+//! `carina-perception`: detector + box-prompted segmenter behind traits, their ONNX
+//! implementation, mask → depth → pinhole projection and trachea-minus-tumor clouds, IoU.
+//!
+//! The paper's pipeline is Faster R-CNN (boxes + scores) prompting SAM (masks). Carina stands in
+//! one small per-pixel CNN for both ([`onnx::OnnxPerception`], trained by `training/` on
+//! synthetic frames; see `models/README.md` for what it measures): the detector's boxes and
+//! scores are derived from its class-probability map ([`ClassMap::detect`]) and the segmenter
+//! returns the class pixels inside the prompt box ([`ClassMap::segment_in_box`]), so a box drawn
+//! by the supervisor changes the mask. Char (electrocautery) is its own class, neither tumor
+//! nor trachea (the paper lists char detected as tumor as a fault), and gripper and tool pixels
+//! are their own classes too, so they never enter the trachea mask.
+
+mod classmap;
+mod error;
+mod geometry;
+pub mod onnx;
+
+pub use classmap::{ClassMap, KEEP_FRACTION, MIN_AREA_FRACTION, class_id, class_of};
+pub use error::{PerceptionError, Result};
+pub use geometry::{box_iou, mask_box, mask_iou, mask_minus, masked_cloud};
+
+use carina_core::{DetectionClass, LabeledBox, Mask, PointCloud, RgbdFrame};
+
+/// Path of the shipped model relative to the workspace root.
+pub const DEFAULT_MODEL: &str = "models/carina_seg_cnn.onnx";
+/// Path of the nearest-mean colour baseline (same interface) relative to the workspace root.
+pub const BASELINE_MODEL: &str = "models/baseline_color.onnx";
+
+/// Finds the trachea and the tumor in a frame.
+pub trait Detector: Send + Sync {
+    /// Boxes for the classes found in the frame (at most one per class), scores in [0, 1].
+    fn detect(&self, frame: &RgbdFrame) -> Result<Vec<LabeledBox>>;
+}
+
+/// Segments one class inside a prompt box.
+pub trait Segmenter: Send + Sync {
+    /// Mask (frame resolution) of `prompt.class` inside `prompt.bbox` (box-prompted).
+    fn segment(&self, frame: &RgbdFrame, prompt: &LabeledBox) -> Result<Mask>;
+}
+
+/// Masks and world-frame clouds of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segmentation {
+    /// Trachea mask as the segmenter returned it (frame resolution).
+    pub trachea_mask: Mask,
+    /// Tumor mask (frame resolution).
+    pub tumor_mask: Mask,
+    /// Trachea minus tumor, world frame (frame.world_from_camera), valid depth only, unorganized.
+    pub trachea_cloud_in_world: PointCloud,
+    /// Tumor, world frame, valid depth only, unorganized.
+    pub tumor_cloud_in_world: PointCloud,
+}
+
+/// The highest-scoring box of `class` (first one on ties).
+fn best_box(boxes: &[LabeledBox], class: DetectionClass) -> Result<&LabeledBox> {
+    boxes
+        .iter()
+        .filter(|b| b.class == class)
+        .fold(None, |best: Option<&LabeledBox>, b| match best {
+            Some(a) if a.score >= b.score => Some(a),
+            _ => Some(b),
+        })
+        .ok_or(PerceptionError::MissingClass {
+            class,
+            given: boxes.len(),
+        })
+}
+
+/// Segments with one trachea and one tumor box (the highest-scoring of each class when several
+/// are given; an error naming the missing class otherwise). The trachea cloud holds the trachea
+/// pixels that are not tumor pixels, so the two clouds never share a pixel.
+pub fn segment_frame(
+    segmenter: &dyn Segmenter,
+    frame: &RgbdFrame,
+    boxes: &[LabeledBox],
+) -> Result<Segmentation> {
+    let trachea_box = best_box(boxes, DetectionClass::Trachea)?;
+    let tumor_box = best_box(boxes, DetectionClass::Tumor)?;
+    let trachea_mask = segmenter.segment(frame, trachea_box)?;
+    let tumor_mask = segmenter.segment(frame, tumor_box)?;
+    geometry::check_mask_size(frame, &trachea_mask, "segmenter trachea mask")?;
+    geometry::check_mask_size(frame, &tumor_mask, "segmenter tumor mask")?;
+    let trachea_only = mask_minus(&trachea_mask, &tumor_mask)?;
+    Ok(Segmentation {
+        trachea_cloud_in_world: masked_cloud(frame, &trachea_only)?,
+        tumor_cloud_in_world: masked_cloud(frame, &tumor_mask)?,
+        trachea_mask,
+        tumor_mask,
+    })
+}
+
+#[cfg(test)]
+mod tests;

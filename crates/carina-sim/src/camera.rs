@@ -81,11 +81,24 @@ pub fn render_cell(cell: &mut SimCell, threads: usize) -> Result<SyntheticFrame>
     carina_camera::render(&world, &view, &sensor, &opts).map_err(backend)
 }
 
-impl RgbdCamera for SimCamera {
-    fn capture(&self) -> Result<RgbdFrame> {
+impl SimCamera {
+    /// A capture, as [`RgbdCamera::capture`] returns it, with the ground-truth label image of
+    /// the same render (row-major class ids, see `carina_camera::surface`). The labels are for
+    /// checking the workflow in simulation; the workflow itself never sees them.
+    pub fn capture_with_labels(&self) -> Result<(RgbdFrame, Vec<u8>)> {
         let mut cell = lock(&self.cell);
         let frame = render_cell(&mut cell, self.threads)?;
         let estimate = cell.estimated_world_from_camera();
-        frame.to_rgbd(estimate, cell.time_s()).map_err(backend)
+        let label = frame.label.clone();
+        Ok((
+            frame.to_rgbd(estimate, cell.time_s()).map_err(backend)?,
+            label,
+        ))
+    }
+}
+
+impl RgbdCamera for SimCamera {
+    fn capture(&self) -> Result<RgbdFrame> {
+        Ok(self.capture_with_labels()?.0)
     }
 }

@@ -2,7 +2,7 @@
 //! speed caps, camera captures). Unknown fields are errors naming the file and the field.
 
 use crate::{Result, UrError};
-use carina_core::scene::PoseConfig;
+use carina_core::scene::{PlannerConfig, PoseConfig, SupervisorConfig, SupervisorPolicy};
 use serde::{Deserialize, Serialize};
 use std::net::{IpAddr, SocketAddr};
 use std::path::{Path, PathBuf};
@@ -199,6 +199,47 @@ fn one() -> f64 {
     1.0
 }
 
+/// The resection procedure on this cell: what `carina trial --backend ur` needs beyond the
+/// robots (where the tissue lies, the arm's URDF, the planner and supervisor settings).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcedureConfig {
+    /// `world_from_trachea`: the tissue model's frame (+x along the airway toward the gripper,
+    /// +y across, +z up out of the lumen), measured when the model is placed.
+    pub tissue_pose: PoseConfig,
+    /// The UR10e URDF (relative to the config file).
+    pub ur10e_urdf: PathBuf,
+    /// The cautery tool URDF (relative to the config file); its tip is the tcp.
+    pub tool_urdf: PathBuf,
+    /// The UR5 URDF (relative to the config file), for the UR5's own guards.
+    pub ur5_urdf: PathBuf,
+    /// Cut paths, offset, pitch and surface model (the paper's defaults when left out).
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    /// Thresholds; the policy must be `interactive` on hardware.
+    #[serde(default = "interactive")]
+    pub supervisor: SupervisorConfig,
+    /// Tool speed along the cut (m/s); at most `safety.max_cut_speed_m_per_s`.
+    #[serde(default = "cut_speed")]
+    pub speed_m_per_s: f64,
+    /// How far the gripper tensions the tumor after each cut (m).
+    #[serde(default = "tension")]
+    pub tension_per_cut_m: f64,
+}
+
+fn interactive() -> SupervisorConfig {
+    SupervisorConfig {
+        policy: SupervisorPolicy::Interactive,
+        ..SupervisorConfig::default()
+    }
+}
+fn cut_speed() -> f64 {
+    0.002
+}
+fn tension() -> f64 {
+    0.003
+}
+
 /// The whole cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -213,6 +254,9 @@ pub struct CellConfig {
     pub gripper: GripperConfig,
     /// The camera.
     pub camera: CameraConfig,
+    /// The procedure (required by `carina trial --backend ur`, not by `carina hw check`).
+    #[serde(default)]
+    pub procedure: Option<ProcedureConfig>,
 }
 
 impl SafetyConfig {
@@ -236,10 +280,18 @@ impl CellConfig {
             message: format!("cannot read: {e}"),
         })?;
         let mut cfg = Self::parse(&text, path)?;
-        if cfg.camera.dir.is_relative()
-            && let Some(parent) = path.parent()
-        {
-            cfg.camera.dir = parent.join(&cfg.camera.dir);
+        if let Some(parent) = path.parent() {
+            let resolve = |p: &mut PathBuf| {
+                if p.is_relative() {
+                    *p = parent.join(&*p);
+                }
+            };
+            resolve(&mut cfg.camera.dir);
+            if let Some(proc) = &mut cfg.procedure {
+                resolve(&mut proc.ur10e_urdf);
+                resolve(&mut proc.tool_urdf);
+                resolve(&mut proc.ur5_urdf);
+            }
         }
         Ok(cfg)
     }
@@ -345,6 +397,9 @@ impl CellConfig {
                 ));
             }
         }
+        if let Some(p) = &self.procedure {
+            self.validate_procedure(p, path)?;
+        }
         if let GripperConfig::Manual { max_retraction_m } = &self.gripper
             && !(max_retraction_m.is_finite() && *max_retraction_m > 0.0)
         {
@@ -357,6 +412,45 @@ impl CellConfig {
             if r.home_q_rad.iter().any(|v| !v.is_finite()) {
                 return Err(err(&format!("{name}.home_q_rad"), "must be finite".into()));
             }
+        }
+        Ok(())
+    }
+}
+
+impl CellConfig {
+    fn validate_procedure(&self, p: &ProcedureConfig, path: &Path) -> Result<()> {
+        let err = |field: &str, message: String| UrError::Config {
+            path: path.to_path_buf(),
+            field: field.into(),
+            message,
+        };
+        let ctx = path.display().to_string();
+        let core = |e: carina_core::CoreError| err("procedure", e.to_string());
+        p.planner.validate(&ctx).map_err(core)?;
+        p.supervisor.validate(&ctx).map_err(core)?;
+        if p.supervisor.policy != SupervisorPolicy::Interactive {
+            return Err(err(
+                "procedure.supervisor.policy",
+                "must be \"interactive\": real hardware needs a person to approve every segmentation and cut".into(),
+            ));
+        }
+        if !(p.speed_m_per_s.is_finite()
+            && p.speed_m_per_s > 0.0
+            && p.speed_m_per_s <= self.safety.max_cut_speed_m_per_s)
+        {
+            return Err(err(
+                "procedure.speed_m_per_s",
+                format!(
+                    "must be in (0, safety.max_cut_speed_m_per_s = {}], got {}",
+                    self.safety.max_cut_speed_m_per_s, p.speed_m_per_s
+                ),
+            ));
+        }
+        if !(p.tension_per_cut_m.is_finite() && p.tension_per_cut_m >= 0.0) {
+            return Err(err(
+                "procedure.tension_per_cut_m",
+                format!("must be ≥ 0, got {}", p.tension_per_cut_m),
+            ));
         }
         Ok(())
     }
@@ -385,6 +479,24 @@ mod tests {
             .to_string();
         assert!(e.contains("cell.toml") && e.contains("safety"), "{e}");
         assert!(e.contains("watchdog_msec"), "{e}");
+    }
+
+    #[test]
+    fn procedure_section_is_checked() {
+        let c = CellConfig::parse(EXAMPLE, Path::new("cell.example.toml")).unwrap();
+        let p = c.procedure.expect("the example has a procedure");
+        assert_eq!(p.supervisor.policy, SupervisorPolicy::Interactive);
+        assert_eq!(p.planner.cuts, 6);
+        let auto = EXAMPLE.replace("policy = \"interactive\"", "policy = \"auto\"");
+        let e = CellConfig::parse(&auto, Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("procedure.supervisor.policy"), "{e}");
+        let fast = EXAMPLE.replace("\nspeed_m_per_s = 0.002\n", "\nspeed_m_per_s = 0.01\n");
+        let e = CellConfig::parse(&fast, Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("procedure.speed_m_per_s"), "{e}");
     }
 
     #[test]

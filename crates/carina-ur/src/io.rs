@@ -3,8 +3,8 @@
 use crate::config::DigitalOutput;
 use crate::robot::UrRobot;
 use carina_hal::dummy::check_retraction;
-use carina_hal::{Cautery, Gripper, HalError, Result};
-use std::io::{BufRead, Write};
+use carina_hal::{Cautery, Gripper, HalError, LineSource, Result, StdinLines};
+use std::io::Write;
 use std::sync::{Arc, Mutex};
 
 /// The electrocautery generator keyed by a digital output. Its power is set on the
@@ -104,7 +104,7 @@ impl Gripper for DigitalOutputGripper {
 /// A gripper a person moves: each retraction is asked for on `prompt` and confirmed by a
 /// line on `answers` (empty line or `y` = done; anything else or end of input = refused).
 pub struct ManualGripper {
-    io: Mutex<(Box<dyn BufRead + Send>, Box<dyn Write + Send>)>,
+    io: Mutex<(Box<dyn LineSource>, Box<dyn Write + Send>)>,
     max_retraction_m: f64,
     retraction_m: Mutex<f64>,
 }
@@ -112,7 +112,7 @@ pub struct ManualGripper {
 impl ManualGripper {
     /// A manual gripper with travel `[0, max_retraction_m]`.
     pub fn new(
-        answers: Box<dyn BufRead + Send>,
+        answers: Box<dyn LineSource>,
         prompt: Box<dyn Write + Send>,
         max_retraction_m: f64,
     ) -> Self {
@@ -126,7 +126,7 @@ impl ManualGripper {
     /// On the terminal (stdin/stderr).
     pub fn terminal(max_retraction_m: f64) -> Self {
         Self::new(
-            Box::new(std::io::BufReader::new(std::io::stdin())),
+            Box::new(StdinLines),
             Box::new(std::io::stderr()),
             max_retraction_m,
         )

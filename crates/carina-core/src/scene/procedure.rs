@@ -110,7 +110,8 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
-    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+    /// Checks the ranges; `ctx` (the file) is named in errors.
+    pub fn validate(&self, ctx: &str) -> Result<()> {
         if self.cuts == 0 || self.cuts > 50 {
             return Err(CoreError::invalid(ctx, "planner.cuts", "must be in 1..=50"));
         }
@@ -171,7 +172,8 @@ impl Default for SupervisorConfig {
 }
 
 impl SupervisorConfig {
-    pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
+    /// Checks the ranges; `ctx` (the file) is named in errors.
+    pub fn validate(&self, ctx: &str) -> Result<()> {
         if !(0.0..=1.0).contains(&self.detection_score_threshold) {
             return Err(CoreError::invalid(
                 ctx,

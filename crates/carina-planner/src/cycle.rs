@@ -1,0 +1,169 @@
+//! One cycle's motions: reach in, cut left→right and retrace, retract home.
+
+use crate::tool::trachea_from_tool_rotation;
+use crate::{PlannedPath, PlannerError, Result};
+use carina_core::{Pose, Trajectory};
+use carina_kinematics::{Arm, CartesianLineSpec, KinematicsError, joint_trajectory};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// Height of the approach point above the path start/end (m).
+pub const APPROACH_HEIGHT_M: f64 = 0.02;
+/// Tool speed while approaching and leaving the tissue (m/s).
+pub const APPROACH_SPEED_M_PER_S: f64 = 0.01;
+/// Fraction of the joint velocity limits used for transit moves (keeps the tool well under the
+/// backend's tool-speed cap).
+pub const TRANSIT_VELOCITY_SCALE: f64 = 0.25;
+/// Sample period of the joint-space transit moves (s).
+const TRANSIT_DT_S: f64 = 0.008;
+/// Joint continuity tolerance when chaining trajectories (rad).
+const CHAIN_TOL_RAD: f64 = 1e-6;
+
+/// Everything the motion planner needs about the cell, as the workflow believes it.
+#[derive(Debug, Clone, Copy)]
+pub struct CellModel<'a> {
+    /// UR10e kinematics with the cautery tool (tcp = electrode tip).
+    pub arm: &'a Arm,
+    /// Estimated `world_from_ur10e_base`.
+    pub world_from_base: Pose,
+    /// `world_from_trachea` (the tissue pose).
+    pub world_from_trachea: Pose,
+    /// The UR10e home joints.
+    pub home_q_rad: [f64; 6],
+}
+
+impl CellModel<'_> {
+    /// `ur10e_base_from_tcp` for the tip at `p_in_trachea` with orientation `rot` (trachea frame).
+    pub fn base_from_tcp(&self, p_in_trachea: &Point3<f64>, rot: &UnitQuaternion<f64>) -> Pose {
+        let trachea_from_tcp = Isometry3::from_parts(Translation3::from(p_in_trachea.coords), *rot);
+        self.world_from_base.inverse() * self.world_from_trachea * trachea_from_tcp
+    }
+}
+
+/// The three motions of one cycle (UR10e joint trajectories, chained: each starts where the
+/// previous one ends).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleTrajectories {
+    /// Home → above the path start (joint space) → down to the start (Cartesian).
+    pub reach_in: Trajectory,
+    /// Left → right along the path, then retraced right → left (Cartesian, cutting speed).
+    pub cut: Trajectory,
+    /// Straight up from the start (Cartesian) → home (joint space).
+    pub retract: Trajectory,
+}
+
+fn last_q(t: &Trajectory, stage: &str) -> Result<[f64; 6]> {
+    let bad = |m: &str| PlannerError::invalid("plan_cycle", stage, m);
+    let p = t.points.last().ok_or_else(|| bad("empty trajectory"))?;
+    p.positions_rad
+        .as_slice()
+        .try_into()
+        .map_err(|_| bad("trajectory is not 6-dof"))
+}
+
+/// Turns a path into the reach-in / cut (left→right, then retrace right→left) / retract
+/// trajectories of one cycle, the tool pitched by `pitch_rad` ([`trachea_from_tool_rotation`])
+/// and cutting at `speed_m_per_s`. Transit moves run at [`TRANSIT_VELOCITY_SCALE`] of the
+/// joint velocity limits; approach and leave at [`APPROACH_SPEED_M_PER_S`] along
+/// [`APPROACH_HEIGHT_M`] straight above the path start. Every IK solution is the one nearest
+/// to the previous configuration (starting from home).
+pub fn plan_cycle(
+    cell: &CellModel<'_>,
+    path: &PlannedPath,
+    pitch_rad: f64,
+    speed_m_per_s: f64,
+) -> Result<CycleTrajectories> {
+    let rot = trachea_from_tool_rotation(pitch_rad);
+    let (Some(first), true) = (
+        path.points_in_trachea.first(),
+        path.points_in_trachea.len() >= 2,
+    ) else {
+        return Err(PlannerError::invalid(
+            "plan_cycle",
+            "path",
+            format!(
+                "cut path {} at x = {:.4} m needs at least two points",
+                path.index, path.x_m
+            ),
+        ));
+    };
+    let up = Vector3::new(0.0, 0.0, APPROACH_HEIGHT_M);
+    let above_start = cell.base_from_tcp(&(first + up), &rot);
+    let start = cell.base_from_tcp(first, &rot);
+    let mut limits = cell.arm.limits().clone();
+    for v in &mut limits.max_velocity_rad_per_s {
+        *v *= TRANSIT_VELOCITY_SCALE;
+    }
+    let limits = &limits;
+    let ctx = |stage: &str| {
+        let stage = format!(
+            "{stage} (cut {} at x = {:.1} mm)",
+            path.index,
+            path.x_m * 1e3
+        );
+        move |e: KinematicsError| PlannerError::motion(stage, e)
+    };
+
+    let q_above = cell
+        .arm
+        .ik_nearest(&above_start, &cell.home_q_rad)
+        .map_err(ctx("approach point unreachable"))?;
+    let mut reach_in = joint_trajectory(
+        &[cell.home_q_rad.to_vec(), q_above.to_vec()],
+        limits,
+        TRANSIT_DT_S,
+    )
+    .map_err(ctx("reach-in"))?;
+    let approach = CartesianLineSpec {
+        speed_m_per_s: APPROACH_SPEED_M_PER_S,
+        ..CartesianLineSpec::default()
+    };
+    let descent = cell
+        .arm
+        .cartesian_line(&above_start, &start, &q_above, &approach)
+        .map_err(ctx("descent to the path start"))?;
+    reach_in.append(&descent, CHAIN_TOL_RAD)?;
+
+    let cut_spec = CartesianLineSpec {
+        speed_m_per_s,
+        ..CartesianLineSpec::default()
+    };
+    let mut cut = Trajectory::default();
+    let mut q = last_q(&reach_in, "reach_in")?;
+    let forward = path.points_in_trachea.windows(2);
+    let backward = path.points_in_trachea.windows(2).rev();
+    for (a, b) in forward
+        .map(|w| (w[0], w[1]))
+        .chain(backward.map(|w| (w[1], w[0])))
+    {
+        let seg = cell
+            .arm
+            .cartesian_line(
+                &cell.base_from_tcp(&a, &rot),
+                &cell.base_from_tcp(&b, &rot),
+                &q,
+                &cut_spec,
+            )
+            .map_err(ctx("cut not executable"))?;
+        cut.append(&seg, CHAIN_TOL_RAD)?;
+        q = last_q(&cut, "cut")?;
+    }
+
+    // The retrace ends where the cut began: leave straight up, then go home.
+    let mut retract = cell
+        .arm
+        .cartesian_line(&start, &above_start, &q, &approach)
+        .map_err(ctx("leaving the tissue"))?;
+    let q_up = last_q(&retract, "retract")?;
+    let home = joint_trajectory(
+        &[q_up.to_vec(), cell.home_q_rad.to_vec()],
+        limits,
+        TRANSIT_DT_S,
+    )
+    .map_err(ctx("return home"))?;
+    retract.append(&home, CHAIN_TOL_RAD)?;
+    Ok(CycleTrajectories {
+        reach_in,
+        cut,
+        retract,
+    })
+}

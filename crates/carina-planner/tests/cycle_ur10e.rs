@@ -1,0 +1,151 @@
+//! One cycle's trajectories for the UR10e with the cautery tool in the model_1 cell: the cut
+//! follows the path at the cutting speed with the pitched tool, and the cycle starts and ends
+//! at home.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use carina_core::Trajectory;
+use carina_core::nalgebra::{Point3, Vector3};
+use carina_core::scene::Scene;
+use carina_kinematics::Arm;
+use carina_planner::{
+    CellModel, CutSchedule, PlannedPath, plan_cycle, plan_path_on, to_cut_path,
+    trachea_from_tool_rotation,
+};
+use common::{halfpipe_z, repo_root};
+
+const SPEED: f64 = 0.002;
+
+fn q6(t: &Trajectory, k: usize) -> [f64; 6] {
+    t.points[k].positions_rad.as_slice().try_into().unwrap()
+}
+
+fn max_diff(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn distance_to_polyline(p: &Point3<f64>, line: &[Point3<f64>]) -> f64 {
+    line.windows(2)
+        .map(|w| {
+            let d = w[1] - w[0];
+            let t = ((p - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            (p - (w[0] + d * t)).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn cell_and_path() -> (Scene, Arm, PlannedPath) {
+    let root = repo_root();
+    let scene = Scene::load(root.join("scenes/model_1.toml")).unwrap();
+    let arm = Arm::ur10e_from_urdf(
+        root.join("urdf/ur10e.urdf"),
+        Some(&root.join("urdf/cautery_tool.urdf")),
+    )
+    .unwrap();
+    let r = scene.tissue.trachea.inner_radius_m;
+    let schedule = CutSchedule {
+        x_m: vec![0.006, -0.004],
+        y_min_m: -0.0085,
+        y_max_m: 0.0085,
+    };
+    let path = plan_path_on(&|_, y| halfpipe_z(r, y), &schedule, 0, 0.001).unwrap();
+    (scene, arm, path)
+}
+
+#[test]
+fn cut_follows_the_path_at_speed_from_home_to_home() {
+    let (scene, arm, path) = cell_and_path();
+    let cell = CellModel {
+        arm: &arm,
+        world_from_base: scene.robots.ur10e.base.to_pose(),
+        world_from_trachea: scene.tissue.pose.to_pose(),
+        home_q_rad: scene.robots.ur10e.home_q_rad,
+    };
+    let pitch = scene.planner.pitch_rad;
+    let c = plan_cycle(&cell, &path, pitch, SPEED).unwrap();
+    let home = cell.home_q_rad;
+
+    // Home → … → home, each motion starting where the previous one ended.
+    assert!(max_diff(&q6(&c.reach_in, 0), &home) < 1e-12);
+    assert!(max_diff(&q6(&c.retract, c.retract.points.len() - 1), &home) < 1e-9);
+    let end = |t: &Trajectory| q6(t, t.points.len() - 1);
+    assert!(max_diff(&end(&c.reach_in), &q6(&c.cut, 0)) < 1e-6);
+    assert!(max_diff(&end(&c.cut), &q6(&c.retract, 0)) < 1e-6);
+    for t in [&c.reach_in, &c.cut, &c.retract] {
+        t.validate(6).unwrap();
+    }
+
+    // The tip (FK through the same cell model) in the trachea frame.
+    let trachea_from_base = cell.world_from_trachea.inverse() * cell.world_from_base;
+    let rot = trachea_from_tool_rotation(pitch);
+    let tips: Vec<(f64, Point3<f64>)> = (0..c.cut.points.len())
+        .map(|k| {
+            let pose = trachea_from_base * arm.fk(&q6(&c.cut, k));
+            assert!(
+                pose.rotation.angle_to(&rot) < 1e-6,
+                "pitched tool at sample {k}"
+            );
+            (
+                c.cut.points[k].time_from_start_s,
+                Point3::from(pose.translation.vector),
+            )
+        })
+        .collect();
+    let pts = &path.points_in_trachea;
+    let worst = tips
+        .iter()
+        .map(|(_, p)| distance_to_polyline(p, pts))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-4, "tip leaves the path by {:.4} mm", worst * 1e3);
+    // Left → right, then back: starts and ends at the left end, reaches the right end.
+    let first = tips[0].1;
+    let last = tips[tips.len() - 1].1;
+    assert!((first - pts[0]).norm() < 1e-6 && (last - pts[0]).norm() < 1e-6);
+    let right = tips
+        .iter()
+        .map(|(_, p)| p.y)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!((right - pts[pts.len() - 1].y).abs() < 1e-6);
+
+    // Constant cutting speed, sample to sample, and in total.
+    for w in tips.windows(2) {
+        let v = (w[1].1 - w[0].1).norm() / (w[1].0 - w[0].0);
+        assert!(
+            (v - SPEED).abs() < 0.02 * SPEED,
+            "tip speed {:.3} mm/s",
+            v * 1e3
+        );
+    }
+    let length: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let expected = 2.0 * length / SPEED;
+    assert!((c.cut.duration_s() - expected).abs() < 0.01 * expected);
+
+    // The review form carries the same poses in the world frame.
+    let review = to_cut_path(&path, &cell.world_from_trachea, pitch, SPEED, 24.0);
+    review.validate().unwrap();
+    assert_eq!(review.frame_from_tip.len(), pts.len());
+    let p0 = review.frame_from_tip[0].translation.vector;
+    assert!((p0 - (cell.world_from_trachea * pts[0]).coords).norm() < 1e-12);
+}
+
+#[test]
+fn an_unreachable_path_is_an_error_not_a_panic() {
+    let (scene, arm, mut path) = cell_and_path();
+    let cell = CellModel {
+        arm: &arm,
+        world_from_base: scene.robots.ur10e.base.to_pose(),
+        world_from_trachea: scene.tissue.pose.to_pose(),
+        home_q_rad: scene.robots.ur10e.home_q_rad,
+    };
+    for p in &mut path.points_in_trachea {
+        *p += Vector3::new(3.0, 0.0, 0.0);
+    }
+    let e = plan_cycle(&cell, &path, scene.planner.pitch_rad, SPEED).unwrap_err();
+    assert!(e.to_string().contains("unreachable"), "{e}");
+    path.points_in_trachea.truncate(1);
+    assert!(plan_cycle(&cell, &path, scene.planner.pitch_rad, SPEED).is_err());
+}

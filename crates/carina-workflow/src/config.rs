@@ -1,0 +1,74 @@
+//! The procedure's parameters, as the workflow believes them.
+
+use crate::{Result, WorkflowError};
+use carina_core::scene::{PlannerConfig, SupervisorConfig};
+use std::time::Duration;
+
+/// Everything the procedure needs besides the devices and the cell model.
+#[derive(Debug, Clone)]
+pub struct ProcedureConfig {
+    /// Cut paths, offset, pitch, surface model.
+    pub planner: PlannerConfig,
+    /// Detection-score and self-supervision thresholds.
+    pub supervisor: SupervisorConfig,
+    /// Cautery power during a cut (W).
+    pub power_w: f64,
+    /// Tool speed along the cut (m/s).
+    pub speed_m_per_s: f64,
+    /// How far the gripper tensions the tumor after each cut (m).
+    pub tension_per_cut_m: f64,
+    /// How many times one cycle may re-image after a rejection before the procedure stops.
+    pub max_reimages: u32,
+    /// Extra distance the first cut keeps from the perceived gripper-side (+x) end of the tumor,
+    /// on top of the planner's jaw clearance: the segmented tumor bleeds past its true edge
+    /// (2 mm measured on model_1's first snapshot), and the jaws sit at the true edge (m).
+    pub gripper_margin_m: f64,
+    /// Extra time a motion may take past its planned duration before it is a fault.
+    pub motion_margin: Duration,
+}
+
+impl ProcedureConfig {
+    /// Paper defaults (24 W, 2 mm/s, 3 mm of tension per cut) around the given planner and
+    /// supervisor settings.
+    pub fn new(planner: PlannerConfig, supervisor: SupervisorConfig) -> Self {
+        Self {
+            planner,
+            supervisor,
+            power_w: 24.0,
+            speed_m_per_s: 0.002,
+            tension_per_cut_m: 0.003,
+            max_reimages: 2,
+            gripper_margin_m: 0.002,
+            motion_margin: Duration::from_secs(5),
+        }
+    }
+
+    /// Checks the ranges the procedure relies on.
+    pub fn validate(&self) -> Result<()> {
+        let err = |field, message: &str| {
+            Err(WorkflowError::Config {
+                field,
+                message: message.into(),
+            })
+        };
+        if !(self.power_w.is_finite() && self.power_w > 0.0) {
+            return err("power_w", "must be finite and > 0");
+        }
+        if !(self.speed_m_per_s.is_finite() && self.speed_m_per_s > 0.0) {
+            return err("speed_m_per_s", "must be finite and > 0");
+        }
+        if !(self.tension_per_cut_m.is_finite() && self.tension_per_cut_m >= 0.0) {
+            return err("tension_per_cut_m", "must be finite and ≥ 0");
+        }
+        if !(self.gripper_margin_m.is_finite() && self.gripper_margin_m >= 0.0) {
+            return err("gripper_margin_m", "must be finite and ≥ 0");
+        }
+        if self.planner.cuts == 0 {
+            return err("planner.cuts", "must be ≥ 1");
+        }
+        if !(0.0..=1.0).contains(&self.supervisor.detection_score_threshold) {
+            return err("supervisor.detection_score_threshold", "must be in [0, 1]");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,455 @@
+//! The procedure: one resection cycle after another, each
+//! *image → detect → review → segment → fit → plan → review → reach-in → resect → retract →
+//! tension*, until every planned cut is made, the tumor is gone, the supervisor stops it or a
+//! stage fails. Any failure switches the cautery off and stops the arm before it is reported.
+
+use crate::config::ProcedureConfig;
+use crate::observer::Observer;
+use crate::record::{CycleRecord, Report};
+use crate::state::{Ended, Stage};
+use crate::{Result, WorkflowError};
+use carina_core::{DetectionClass, LabeledBox, Pose};
+use carina_hal::sequence::run_motion;
+use carina_hal::{
+    Arm, Cautery, Clock, CutReview, Decision, Gripper, RgbdCamera, SegmentationReview, Supervisor,
+    safety,
+};
+use carina_perception::{Detector, Segmentation, Segmenter, segment_frame};
+use carina_planner::{CellModel, CutSchedule, PlannedPath};
+use nalgebra::Point3;
+use std::time::Instant;
+
+/// The devices the procedure drives.
+#[derive(Clone, Copy)]
+pub struct Devices<'a> {
+    /// The UR10e with the cautery (guarded by the backend's safety decorators).
+    pub arm: &'a dyn Arm,
+    /// The RGBD camera.
+    pub camera: &'a dyn RgbdCamera,
+    /// The electrocautery output.
+    pub cautery: &'a dyn Cautery,
+    /// The gripper that tensions the tumor.
+    pub gripper: &'a dyn Gripper,
+    /// The backend's clock.
+    pub clock: &'a dyn Clock,
+    /// The person (or simulated expert) who approves segmentations and cuts.
+    pub supervisor: &'a dyn Supervisor,
+}
+
+/// The perception models.
+#[derive(Clone, Copy)]
+pub struct Perception<'a> {
+    /// Trachea and tumor boxes.
+    pub detector: &'a dyn Detector,
+    /// Box-prompted masks.
+    pub segmenter: &'a dyn Segmenter,
+}
+
+/// What a cycle came to.
+enum CycleEnd {
+    /// The cut was made.
+    Cut,
+    /// No tumor left to cut.
+    NoTumor,
+    /// The supervisor rejected every attempt.
+    Stopped(Stage, String),
+}
+
+/// A cycle that failed in `stage`.
+struct Failure {
+    stage: Stage,
+    error: WorkflowError,
+}
+
+/// The state carried from one cycle to the next.
+#[derive(Default)]
+struct Carry {
+    schedule: Option<CutSchedule>,
+    tumor_length_m: Option<f64>,
+    /// Path i + 1 as planned in cycle i.
+    predicted: Option<PlannedPath>,
+}
+
+/// One run of the procedure.
+struct Run<'a, 'o> {
+    dev: Devices<'a>,
+    perception: Perception<'a>,
+    cell: &'a CellModel<'a>,
+    cfg: &'a ProcedureConfig,
+    observer: &'o mut dyn Observer,
+    trachea_from_world: Pose,
+    carry: Carry,
+    /// The stage now running, and when it began (backend clock, wall clock).
+    stage: Stage,
+    stage_start: (std::time::Duration, Instant),
+}
+
+/// Runs the procedure. `Err` only for a configuration that cannot start; everything that happens
+/// once it runs — faults included — is in the report, with the cycles completed so far.
+pub fn run(
+    dev: Devices<'_>,
+    perception: Perception<'_>,
+    cell: &CellModel<'_>,
+    cfg: &ProcedureConfig,
+    observer: &mut dyn Observer,
+) -> Result<Report> {
+    cfg.validate()?;
+    let mut run = Run {
+        dev,
+        perception,
+        cell,
+        cfg,
+        observer,
+        trachea_from_world: cell.world_from_trachea.inverse(),
+        carry: Carry::default(),
+        stage: Stage::Imaging,
+        stage_start: (dev.clock.now(), Instant::now()),
+    };
+    let mut cycles = Vec::new();
+    let mut ended = Ended::CutsDone;
+    let mut unfinished = None;
+    for cycle in 0..cfg.planner.cuts {
+        let mut rec = CycleRecord {
+            cycle,
+            ..CycleRecord::default()
+        };
+        let outcome = run.cycle(&mut rec);
+        run.close_stage(&mut rec);
+        match outcome {
+            Ok(CycleEnd::Cut) => {
+                run.observer.cycle_done(&rec);
+                cycles.push(rec);
+            }
+            Ok(CycleEnd::NoTumor) => {
+                ended = if cycle == 0 {
+                    Ended::Stopped {
+                        cycle,
+                        stage: Stage::SegmentationReview,
+                        reason: "no tumor detected in the first snapshot".into(),
+                    }
+                } else {
+                    Ended::TumorDetached { cycle }
+                };
+                unfinished = Some(rec);
+                break;
+            }
+            Ok(CycleEnd::Stopped(stage, reason)) => {
+                ended = Ended::Stopped {
+                    cycle,
+                    stage,
+                    reason,
+                };
+                unfinished = Some(rec);
+                break;
+            }
+            Err(f) => {
+                // Whatever failed, nothing keeps cutting or moving.
+                let stop = safety::stop_all(dev.cautery, &[dev.arm]);
+                let mut error = f.error.to_string();
+                if let Err(e) = stop {
+                    error.push_str(&format!("; stopping also failed: {e}"));
+                }
+                ended = Ended::Faulted {
+                    cycle,
+                    stage: f.stage,
+                    error,
+                };
+                unfinished = Some(rec);
+                break;
+            }
+        }
+    }
+    Ok(Report {
+        cycles,
+        unfinished,
+        ended,
+        schedule_x_m: run
+            .carry
+            .schedule
+            .as_ref()
+            .map(|s| s.x_m.clone())
+            .unwrap_or_default(),
+        tumor_length_m: run.carry.tumor_length_m,
+    })
+}
+
+/// Keeps the best-scoring box of each class.
+fn best_per_class(boxes: &[LabeledBox]) -> Vec<LabeledBox> {
+    let mut out: Vec<LabeledBox> = Vec::new();
+    for b in boxes {
+        match out.iter_mut().find(|o| o.class == b.class) {
+            Some(o) if o.score < b.score => *o = *b,
+            Some(_) => {}
+            None => out.push(*b),
+        }
+    }
+    out.sort_by_key(|b| b.class);
+    out
+}
+
+fn has(boxes: &[LabeledBox], class: DetectionClass) -> bool {
+    boxes.iter().any(|b| b.class == class)
+}
+
+/// A stage's result carrying the stage it failed in.
+trait InStage<T> {
+    fn in_stage(self, stage: Stage) -> std::result::Result<T, Failure>;
+}
+
+impl<T, E: Into<WorkflowError>> InStage<T> for std::result::Result<T, E> {
+    fn in_stage(self, stage: Stage) -> std::result::Result<T, Failure> {
+        self.map_err(|e| Failure {
+            stage,
+            error: e.into(),
+        })
+    }
+}
+
+/// What one snapshot led to.
+enum Attempt {
+    /// An approved cut, ready to execute.
+    Approved(PlannedPath),
+    /// Re-image (the supervisor rejected something).
+    Retry(Stage, String),
+    /// Nothing left to cut.
+    NoTumor,
+}
+
+impl Run<'_, '_> {
+    /// Ends the current stage's timing and starts `next`.
+    fn enter(&mut self, rec: &mut CycleRecord, next: Stage) {
+        self.close_stage(rec);
+        self.stage = next;
+        self.observer.stage(rec.cycle, next);
+    }
+
+    fn close_stage(&mut self, rec: &mut CycleRecord) {
+        let (clock0, wall0) = self.stage_start;
+        let clock1 = self.dev.clock.now();
+        *rec.stage_clock_s.entry(self.stage).or_default() +=
+            clock1.saturating_sub(clock0).as_secs_f64();
+        *rec.stage_wall_s.entry(self.stage).or_default() += wall0.elapsed().as_secs_f64();
+        self.stage_start = (clock1, Instant::now());
+    }
+
+    fn cycle(&mut self, rec: &mut CycleRecord) -> std::result::Result<CycleEnd, Failure> {
+        let mut last = (Stage::Imaging, String::new());
+        for _ in 0..=self.cfg.max_reimages {
+            match self.attempt(rec)? {
+                Attempt::Approved(path) => {
+                    self.execute(rec, &path)?;
+                    return Ok(CycleEnd::Cut);
+                }
+                Attempt::NoTumor => return Ok(CycleEnd::NoTumor),
+                Attempt::Retry(stage, reason) => {
+                    rec.rejections += 1;
+                    last = (stage, reason);
+                }
+            }
+        }
+        Ok(CycleEnd::Stopped(
+            last.0,
+            format!(
+                "{} (after {} snapshots in cycle {})",
+                last.1, rec.images, rec.cycle
+            ),
+        ))
+    }
+
+    /// Image, detect, review, segment, fit, plan and review once.
+    fn attempt(&mut self, rec: &mut CycleRecord) -> std::result::Result<Attempt, Failure> {
+        let cycle = rec.cycle;
+        self.enter(rec, Stage::Imaging);
+        let frame = self.dev.camera.capture().in_stage(Stage::Imaging)?;
+        self.observer.captured(cycle, rec.images, &frame);
+        rec.images += 1;
+
+        self.enter(rec, Stage::Detection);
+        let detections = best_per_class(
+            &self
+                .perception
+                .detector
+                .detect(&frame)
+                .in_stage(Stage::Detection)?,
+        );
+        rec.detections = detections.clone();
+
+        self.enter(rec, Stage::SegmentationReview);
+        let review = SegmentationReview {
+            cycle,
+            frame: &frame,
+            detections: &detections,
+            score_threshold: self.cfg.supervisor.detection_score_threshold,
+        };
+        let boxes = match self.dev.supervisor.review_segmentation(&review) {
+            Decision::Approve => {
+                rec.boxes_from_supervisor = false;
+                detections
+            }
+            Decision::ReplaceBoxes(b) => {
+                rec.boxes_from_supervisor = true;
+                best_per_class(&b)
+            }
+            Decision::Reject { reason } => {
+                return Ok(Attempt::Retry(Stage::SegmentationReview, reason));
+            }
+        };
+        rec.boxes_used = boxes.clone();
+        if !has(&boxes, DetectionClass::Tumor) {
+            return Ok(Attempt::NoTumor);
+        }
+        if !has(&boxes, DetectionClass::Trachea) {
+            return Ok(Attempt::Retry(
+                Stage::SegmentationReview,
+                "no trachea box to segment".into(),
+            ));
+        }
+
+        self.enter(rec, Stage::Segmentation);
+        let seg = segment_frame(self.perception.segmenter, &frame, &boxes)
+            .in_stage(Stage::Segmentation)?;
+        rec.trachea_points = seg.trachea_cloud_in_world.len();
+        rec.tumor_points = seg.tumor_cloud_in_world.len();
+        self.observer.segmented(cycle, &boxes, &seg);
+
+        self.plan_and_review(rec, &seg)
+    }
+
+    fn in_trachea(&self, cloud: &carina_core::PointCloud) -> Vec<Point3<f64>> {
+        cloud
+            .valid_points()
+            .map(|p| self.trachea_from_world * p)
+            .collect()
+    }
+
+    fn plan_and_review(
+        &mut self,
+        rec: &mut CycleRecord,
+        seg: &Segmentation,
+    ) -> std::result::Result<Attempt, Failure> {
+        let cycle = rec.cycle;
+        let p = &self.cfg.planner;
+        self.enter(rec, Stage::SurfaceFit);
+        // The lumen only: the rims and the outer wall fold the cloud over (see lumen_points).
+        let trachea = carina_planner::lumen_points(&self.in_trachea(&seg.trachea_cloud_in_world));
+        let surface = carina_planner::fit_trachea(&trachea, &p.surface_model, p.robust_fit)
+            .in_stage(Stage::SurfaceFit)?;
+        rec.surface_fit_rmse_m = surface.rmse_m(&trachea);
+
+        self.enter(rec, Stage::Planning);
+        let schedule = match &self.carry.schedule {
+            Some(s) => s.clone(),
+            None => {
+                let tumor = self.in_trachea(&seg.tumor_cloud_in_world);
+                let mut extent = carina_planner::tumor_extent(&tumor).in_stage(Stage::Planning)?;
+                self.carry.tumor_length_m = Some(extent.x_max_m - extent.x_min_m);
+                extent.x_max_m -= self.cfg.gripper_margin_m;
+                let s = carina_planner::cut_schedule(&extent, p.cuts, &surface)
+                    .in_stage(Stage::Planning)?;
+                self.carry.schedule = Some(s.clone());
+                s
+            }
+        };
+        let schedule = &schedule;
+        let index = cycle as usize;
+        let path = carina_planner::plan_path(&surface, schedule, index, p.offset_m)
+            .in_stage(Stage::Planning)?;
+        let next = if index + 1 < schedule.x_m.len() {
+            Some(
+                carina_planner::plan_path(&surface, schedule, index + 1, p.offset_m)
+                    .in_stage(Stage::Planning)?,
+            )
+        } else {
+            None
+        };
+        let rmse = match &self.carry.predicted {
+            Some(pred) if pred.index == index => {
+                Some(carina_planner::path_rmse_m(pred, &path).in_stage(Stage::Planning)?)
+            }
+            _ => None,
+        };
+        rec.cut_x_m = path.x_m;
+        rec.cut_length_m = path
+            .points_in_trachea
+            .windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .sum();
+        rec.self_supervision_rmse_m = rmse;
+        let threshold_m = self.cfg.supervisor.self_supervision_threshold_m;
+        rec.self_supervision_flagged = rmse.is_some_and(|r| r >= threshold_m);
+        self.observer.planned(cycle, &surface, &path, next.as_ref());
+
+        self.enter(rec, Stage::CutReview);
+        let cut_path = carina_planner::to_cut_path(
+            &path,
+            &self.cell.world_from_trachea,
+            p.pitch_rad,
+            self.cfg.speed_m_per_s,
+            self.cfg.power_w,
+        );
+        let review = CutReview {
+            cycle,
+            path: &cut_path,
+            self_supervision_rmse_m: rmse,
+            threshold_m,
+        };
+        match self.dev.supervisor.review_cut(&review) {
+            Decision::Approve => {
+                // The prediction of the next cut is kept only once this cut goes ahead.
+                self.carry.predicted = next;
+                Ok(Attempt::Approved(path))
+            }
+            Decision::ReplaceBoxes(_) => Ok(Attempt::Retry(
+                Stage::CutReview,
+                "boxes are no answer to a cut review".into(),
+            )),
+            Decision::Reject { reason } => Ok(Attempt::Retry(Stage::CutReview, reason)),
+        }
+    }
+
+    /// Reach-in, resect, retract, tension.
+    fn execute(
+        &mut self,
+        rec: &mut CycleRecord,
+        path: &PlannedPath,
+    ) -> std::result::Result<(), Failure> {
+        let p = &self.cfg.planner;
+        let traj = carina_planner::plan_cycle(self.cell, path, p.pitch_rad, self.cfg.speed_m_per_s)
+            .in_stage(Stage::Planning)?;
+        let (arm, cautery, clock) = (self.dev.arm, self.dev.cautery, self.dev.clock);
+        let margin = self.cfg.motion_margin;
+
+        self.enter(rec, Stage::ReachIn);
+        safety::guarded(cautery, &[arm], || {
+            cautery.set_power_w(0.0)?;
+            run_motion(arm, clock, &traj.reach_in, margin)
+        })
+        .in_stage(Stage::ReachIn)?;
+
+        self.enter(rec, Stage::Resect);
+        let power_w = self.cfg.power_w;
+        rec.energized_s = safety::guarded(cautery, &[arm], || {
+            cautery.set_power_w(power_w)?;
+            let t_on = clock.now();
+            run_motion(arm, clock, &traj.cut, margin)?;
+            cautery.set_power_w(0.0)?;
+            Ok((clock.now() - t_on).as_secs_f64())
+        })
+        .in_stage(Stage::Resect)?;
+
+        self.enter(rec, Stage::Retract);
+        safety::guarded(cautery, &[arm], || {
+            run_motion(arm, clock, &traj.retract, margin)
+        })
+        .in_stage(Stage::Retract)?;
+
+        self.enter(rec, Stage::Tension);
+        if self.cfg.tension_per_cut_m > 0.0 {
+            self.dev
+                .gripper
+                .retract_m(self.cfg.tension_per_cut_m)
+                .in_stage(Stage::Tension)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,85 @@
+//! What the procedure records: one row per cycle and the run's report.
+
+use crate::state::{Ended, Stage};
+use carina_core::LabeledBox;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Everything one resection cycle observed and decided.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CycleRecord {
+    /// Cycle (0-based).
+    pub cycle: u32,
+    /// Snapshots taken in this cycle (1 unless the supervisor asked to re-image).
+    pub images: u32,
+    /// The detector's boxes of the last snapshot.
+    pub detections: Vec<LabeledBox>,
+    /// The boxes segmentation used (the detector's or the supervisor's).
+    pub boxes_used: Vec<LabeledBox>,
+    /// The supervisor replaced the detector's boxes.
+    pub boxes_from_supervisor: bool,
+    /// Segmentation and cut rejections by the supervisor in this cycle.
+    pub rejections: u32,
+    /// Points in the trachea cloud (trachea minus tumor).
+    pub trachea_points: usize,
+    /// Points in the tumor cloud.
+    pub tumor_points: usize,
+    /// RMSE of the surface fit to the trachea cloud (m).
+    pub surface_fit_rmse_m: f64,
+    /// Position of the cut along the airway (trachea frame, m).
+    pub cut_x_m: f64,
+    /// Length of the cut path, one way (m).
+    pub cut_length_m: f64,
+    /// RMSE between this cut as predicted last cycle and as planned now (m); none in cycle 0.
+    pub self_supervision_rmse_m: Option<f64>,
+    /// The RMSE was at or above the supervisor's threshold.
+    pub self_supervision_flagged: bool,
+    /// Time the cautery was on (s, backend clock).
+    pub energized_s: f64,
+    /// Backend-clock time spent in each stage (s); deterministic in simulation.
+    pub stage_clock_s: BTreeMap<Stage, f64>,
+    /// Wall-clock time spent in each stage (s); varies with the machine.
+    pub stage_wall_s: BTreeMap<Stage, f64>,
+}
+
+impl CycleRecord {
+    /// Supervisor interventions in this cycle: drawn boxes and rejections.
+    pub fn interventions(&self) -> u32 {
+        self.rejections + u32::from(self.boxes_from_supervisor)
+    }
+}
+
+/// The whole run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Completed cycles (a cut was made).
+    pub cycles: Vec<CycleRecord>,
+    /// The cycle that did not finish, if the run stopped inside one.
+    pub unfinished: Option<CycleRecord>,
+    /// How the run ended.
+    pub ended: Ended,
+    /// Cut positions along the airway planned in cycle 0 (trachea frame, m).
+    pub schedule_x_m: Vec<f64>,
+    /// Tumor length along the airway measured in cycle 0 (m).
+    pub tumor_length_m: Option<f64>,
+}
+
+impl Report {
+    /// Supervisor interventions over the run (drawn boxes and rejections).
+    pub fn interventions(&self) -> u32 {
+        self.cycles
+            .iter()
+            .chain(self.unfinished.iter())
+            .map(CycleRecord::interventions)
+            .sum()
+    }
+
+    /// Snapshots taken over the run.
+    pub fn images(&self) -> u32 {
+        self.cycles
+            .iter()
+            .chain(self.unfinished.iter())
+            .map(|c| c.images)
+            .sum()
+    }
+}

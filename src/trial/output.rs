@@ -1,0 +1,183 @@
+//! What a trial writes: `summary.json` and `cycles.csv` (units in the names, millimetres at
+//! this edge only), and the captures.
+
+use anyhow::{Context, Result};
+use carina_workflow::{CycleRecord, Ended, Report, Stage};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// Ground-truth measurements of one cycle (simulation only).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CycleTruth {
+    /// Mask IoU of the trachea segmentation with the true labels.
+    pub trachea_mask_iou: Option<f64>,
+    /// Mask IoU of the tumor segmentation with the true labels.
+    pub tumor_mask_iou: Option<f64>,
+    /// Box IoU of the detector's trachea box with the true box.
+    pub trachea_box_iou: Option<f64>,
+    /// Box IoU of the detector's tumor box with the true box.
+    pub tumor_box_iou: Option<f64>,
+    /// Tumor volume removed after this cycle's cut (%).
+    pub tumor_volume_removed_pct: Option<f64>,
+    /// Worst distance of the actual tip from the planned path while energized (mm).
+    pub max_path_error_mm: Option<f64>,
+    /// Worst signed height of the planned path above the true trachea surface + offset (mm;
+    /// negative: below the goal, toward the wall).
+    pub path_below_goal_mm: Option<f64>,
+    /// Same, the highest point above the goal (mm).
+    pub path_above_goal_mm: Option<f64>,
+}
+
+/// Mean of the present values.
+pub fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
+    let v: Vec<f64> = values.flatten().collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Per-class mean IoUs over the run.
+#[derive(Debug, Clone, Serialize)]
+pub struct IouSummary {
+    /// Mean trachea mask IoU.
+    pub trachea_mask_iou_mean: Option<f64>,
+    /// Mean tumor mask IoU.
+    pub tumor_mask_iou_mean: Option<f64>,
+    /// Mean trachea box IoU (detector).
+    pub trachea_box_iou_mean: Option<f64>,
+    /// Mean tumor box IoU (detector).
+    pub tumor_box_iou_mean: Option<f64>,
+}
+
+impl IouSummary {
+    /// Means over the cycles' truths.
+    pub fn of(truths: &[CycleTruth]) -> Self {
+        Self {
+            trachea_mask_iou_mean: mean(truths.iter().map(|t| t.trachea_mask_iou)),
+            tumor_mask_iou_mean: mean(truths.iter().map(|t| t.tumor_mask_iou)),
+            trachea_box_iou_mean: mean(truths.iter().map(|t| t.trachea_box_iou)),
+            tumor_box_iou_mean: mean(truths.iter().map(|t| t.tumor_box_iou)),
+        }
+    }
+}
+
+/// The workflow's side of `summary.json`, the same for every backend.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkflowSummary {
+    /// How the run ended.
+    pub ended: Ended,
+    /// True when every cut was made or the tumor came off.
+    pub completed: bool,
+    /// Cuts made.
+    pub cuts: usize,
+    /// Snapshots taken.
+    pub images: u32,
+    /// Supervisor interventions (drawn boxes and rejections).
+    pub supervisor_interventions: u32,
+    /// Cycles whose self-supervision RMSE was at or above the threshold.
+    pub self_supervision_flags: usize,
+    /// Self-supervision RMSE per cycle (mm; null in cycle 0).
+    pub self_supervision_rmse_mm: Vec<Option<f64>>,
+    /// Surface-fit RMSE per cycle (mm).
+    pub surface_fit_rmse_mm: Vec<f64>,
+    /// Cut positions along the airway planned in cycle 0 (mm, trachea frame).
+    pub schedule_x_mm: Vec<f64>,
+    /// Tumor length along the airway measured in cycle 0 (mm).
+    pub tumor_length_mm: Option<f64>,
+    /// Backend-clock time per stage over the run (s).
+    pub stage_clock_s: BTreeMap<Stage, f64>,
+    /// Wall-clock time per stage over the run (s).
+    pub stage_wall_s: BTreeMap<Stage, f64>,
+}
+
+impl WorkflowSummary {
+    /// Summarizes a report.
+    pub fn of(r: &Report) -> Self {
+        let all = || r.cycles.iter().chain(r.unfinished.iter());
+        let mut stage_clock_s = BTreeMap::new();
+        let mut stage_wall_s = BTreeMap::new();
+        for c in all() {
+            for (s, v) in &c.stage_clock_s {
+                *stage_clock_s.entry(*s).or_insert(0.0) += v;
+            }
+            for (s, v) in &c.stage_wall_s {
+                *stage_wall_s.entry(*s).or_insert(0.0) += v;
+            }
+        }
+        Self {
+            ended: r.ended.clone(),
+            completed: r.ended.is_complete(),
+            cuts: r.cycles.len(),
+            images: r.images(),
+            supervisor_interventions: r.interventions(),
+            self_supervision_flags: r
+                .cycles
+                .iter()
+                .filter(|c| c.self_supervision_flagged)
+                .count(),
+            self_supervision_rmse_mm: r
+                .cycles
+                .iter()
+                .map(|c| c.self_supervision_rmse_m.map(|v| v * 1e3))
+                .collect(),
+            surface_fit_rmse_mm: r
+                .cycles
+                .iter()
+                .map(|c| c.surface_fit_rmse_m * 1e3)
+                .collect(),
+            schedule_x_mm: r.schedule_x_m.iter().map(|x| x * 1e3).collect(),
+            tumor_length_mm: r.tumor_length_m.map(|v| v * 1e3),
+            stage_clock_s,
+            stage_wall_s,
+        }
+    }
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or(String::new(), |v| format!("{v:.digits$}"))
+}
+
+/// Writes `cycles.csv`: one row per completed cycle (and the unfinished one, marked).
+pub fn write_cycles_csv(path: &Path, report: &Report, truths: &[CycleTruth]) -> Result<()> {
+    let mut f =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    writeln!(
+        f,
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm"
+    )?;
+    let rows = report
+        .cycles
+        .iter()
+        .map(|c| (c, true))
+        .chain(report.unfinished.iter().map(|c| (c, false)));
+    for (c, done) in rows {
+        let c: &CycleRecord = c;
+        let t = truths.get(c.cycle as usize).cloned().unwrap_or_default();
+        writeln!(
+            f,
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{}",
+            c.cycle,
+            done,
+            c.cut_x_m * 1e3,
+            c.cut_length_m * 1e3,
+            c.images,
+            c.boxes_from_supervisor,
+            c.rejections,
+            c.trachea_points,
+            c.tumor_points,
+            c.surface_fit_rmse_m * 1e3,
+            opt(c.self_supervision_rmse_m.map(|v| v * 1e3), 4),
+            c.self_supervision_flagged,
+            c.energized_s,
+            opt(t.trachea_mask_iou, 4),
+            opt(t.tumor_mask_iou, 4),
+            opt(t.trachea_box_iou, 4),
+            opt(t.tumor_box_iou, 4),
+            opt(t.tumor_volume_removed_pct, 2),
+            opt(t.max_path_error_mm, 4),
+            opt(t.path_below_goal_mm, 4),
+            opt(t.path_above_goal_mm, 4),
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,152 @@
+//! Ground truth of the simulated cell, for the simulated expert and the run's metrics: the label
+//! image of the latest capture, and boxes and masks derived from it. The workflow never sees it.
+
+use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
+use carina_hal::{Result, RgbdCamera};
+use carina_sim::SimCamera;
+use std::sync::Mutex;
+
+/// Label ids of `carina_camera::surface`.
+const LABEL_TRACHEA: u8 = 1;
+const LABEL_TUMOR: u8 = 2;
+const LABEL_CHAR: u8 = 3;
+
+/// The label image of one capture.
+#[derive(Debug, Clone)]
+pub struct Truth {
+    /// Width (px).
+    pub width_px: u32,
+    /// Height (px).
+    pub height_px: u32,
+    /// Row-major class ids.
+    pub label: Vec<u8>,
+}
+
+/// Which label ids make up a class: the tumor includes its charred surface (char forms only on
+/// tissue still attached to the tumor side of a kerf).
+fn labels_of(class: DetectionClass) -> &'static [u8] {
+    match class {
+        DetectionClass::Trachea => &[LABEL_TRACHEA],
+        DetectionClass::Tumor => &[LABEL_TUMOR, LABEL_CHAR],
+    }
+}
+
+impl Truth {
+    /// The true mask of `class`.
+    pub fn mask(&self, class: DetectionClass) -> Mask {
+        let ids = labels_of(class);
+        Mask {
+            width_px: self.width_px,
+            height_px: self.height_px,
+            data: self.label.iter().map(|l| ids.contains(l)).collect(),
+        }
+    }
+
+    /// The true box of `class` (tight around its pixels), if any pixel has it.
+    pub fn bbox(&self, class: DetectionClass) -> Option<Box2> {
+        let ids = labels_of(class);
+        let w = self.width_px as usize;
+        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+        for (i, l) in self.label.iter().enumerate() {
+            if ids.contains(l) {
+                let (x, y) = (i % w, i / w);
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x + 1);
+                y1 = y1.max(y + 1);
+            }
+        }
+        (x0 != usize::MAX).then_some(Box2 {
+            min_x_px: x0 as f64,
+            min_y_px: y0 as f64,
+            max_x_px: x1 as f64,
+            max_y_px: y1 as f64,
+        })
+    }
+
+    /// The boxes an expert would draw: one per class present, score 1.
+    pub fn boxes(&self) -> Vec<LabeledBox> {
+        [DetectionClass::Trachea, DetectionClass::Tumor]
+            .into_iter()
+            .filter_map(|class| {
+                self.bbox(class).map(|bbox| LabeledBox {
+                    class,
+                    bbox,
+                    score: 1.0,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The simulated camera, keeping the label image of its latest capture.
+pub struct LabeledCamera {
+    camera: SimCamera,
+    latest: Mutex<Option<Truth>>,
+}
+
+impl LabeledCamera {
+    /// Wraps the backend's camera.
+    pub fn new(camera: SimCamera) -> Self {
+        Self {
+            camera,
+            latest: Mutex::new(None),
+        }
+    }
+
+    /// The truth of the latest capture.
+    pub fn latest(&self) -> Option<Truth> {
+        self.latest
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+}
+
+impl RgbdCamera for LabeledCamera {
+    fn capture(&self) -> Result<RgbdFrame> {
+        let (frame, label) = self.camera.capture_with_labels()?;
+        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = Some(Truth {
+            width_px: frame.intrinsics.width_px,
+            height_px: frame.intrinsics.height_px,
+            label,
+        });
+        Ok(frame)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boxes_and_masks_follow_the_labels() {
+        // 4 × 3: trachea in column 0, tumor at (2, 1), char at (3, 2).
+        let t = Truth {
+            width_px: 4,
+            height_px: 3,
+            label: vec![1, 0, 0, 0, 1, 0, 2, 0, 1, 0, 0, 3],
+        };
+        let b = t
+            .bbox(DetectionClass::Tumor)
+            .unwrap_or_else(|| panic!("tumor"));
+        assert_eq!(
+            (b.min_x_px, b.min_y_px, b.max_x_px, b.max_y_px),
+            (2.0, 1.0, 4.0, 3.0)
+        );
+        assert_eq!(
+            t.mask(DetectionClass::Trachea)
+                .data
+                .iter()
+                .filter(|v| **v)
+                .count(),
+            3
+        );
+        assert_eq!(t.boxes().len(), 2);
+        let empty = Truth {
+            label: vec![0; 12],
+            ..t
+        };
+        assert!(empty.boxes().is_empty());
+    }
+}

@@ -1,0 +1,99 @@
+//! End-to-end: `carina trial` runs the workflow (ONNX perception → poly55 fit → planner →
+//! simulated expert → Reach-in / Resect / Retract → tension) on the simulated cell; a seed fully
+//! determines the outcome; bad invocations are clear errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn carina(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_carina"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("carina runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn trial(out: &Path) -> serde_json::Value {
+    let out_s = out.to_str().unwrap();
+    let o = carina(&[
+        "trial",
+        "scenes/model_1.toml",
+        "--cuts",
+        "2",
+        "--out",
+        out_s,
+    ]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("cycle 2/2 done"), "progress is shown: {t}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&summary).expect("summary is JSON")
+}
+
+#[test]
+fn two_cycles_of_the_workflow_resect_safely_and_deterministically() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = trial(&dir.path().join("a"));
+    let w = &a["workflow"];
+    assert_eq!(w["completed"], true, "{w}");
+    assert_eq!(w["cuts"], 2, "{w}");
+    assert_eq!(a["backend"], "sim");
+    // Perception against the labels of the same captures.
+    let iou = &a["detection_iou"];
+    let tr = iou["trachea_mask_iou_mean"].as_f64().unwrap();
+    let tu = iou["tumor_mask_iou_mean"].as_f64().unwrap();
+    assert!(tr > 0.6 && tu > 0.5, "segmentation IoU {iou}");
+    // The fit and the self-supervision check ran on perceived clouds.
+    let fit = w["surface_fit_rmse_mm"].as_array().unwrap();
+    assert_eq!(fit.len(), 2);
+    assert!(fit.iter().all(|v| v.as_f64().unwrap() < 1.5), "{w}");
+    let ss = w["self_supervision_rmse_mm"].as_array().unwrap();
+    assert!(ss[0].is_null() && ss[1].as_f64().is_some(), "{w}");
+    // The outcome, on the voxel ground truth.
+    let o = &a["outcome"];
+    let removed = o["tumor_volume_removed_pct"].as_f64().unwrap();
+    assert!(removed > 5.0 && removed < 80.0, "two cuts: {removed} %");
+    assert_eq!(o["perforated"], false, "{o}");
+    assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");
+    let csv = std::fs::read_to_string(dir.path().join("a/cycles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+
+    let b = trial(&dir.path().join("b"));
+    assert_eq!(a["outcome"], b["outcome"], "same seed, same outcome");
+    assert_eq!(a["sim_time_s"], b["sim_time_s"]);
+    assert_eq!(
+        a["workflow"]["self_supervision_rmse_mm"],
+        b["workflow"]["self_supervision_rmse_mm"]
+    );
+    let csv_b = std::fs::read_to_string(dir.path().join("b/cycles.csv")).unwrap();
+    assert_eq!(csv, csv_b);
+}
+
+#[test]
+fn bad_invocations_are_clear_errors() {
+    let o = carina(&["trial"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("needs a scene file"), "{}", text(&o));
+    let o = carina(&["trial", "--backend", "ur"]);
+    assert!(text(&o).contains("--config cell.toml"), "{}", text(&o));
+    let o = carina(&["trial", "scenes/no_such.toml"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("no_such.toml"), "{}", text(&o));
+    let o = carina(&[
+        "trial",
+        "scenes/model_1.toml",
+        "--model",
+        "models/no_such.onnx",
+    ]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("no_such.onnx"), "{}", text(&o));
+}

@@ -1,0 +1,223 @@
+//! End-to-end: `carina trial --backend ur --config cell.toml` runs the same workflow on the UR
+//! backend — RTDE, the uploaded URScript control program, the dashboard, the host-side guards —
+//! against two loopback fake controllers (UR10e and UR5), with the camera fed by captures the
+//! synthetic camera wrote, and a "person" answering the terminal prompts on stdin.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use carina_kinematics::Arm as KinArm;
+use carina_ur::fake::{FakeConfig, FakeController};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+
+/// model_1's bases and homes (the captures are rendered from model_1).
+const UR10E_HOME: [f64; 6] = [
+    -0.605780, -2.343443, 2.126341, 1.192082, 1.598293, -0.525374,
+];
+/// model_1's UR5 home, as written in the scene (−1.5708 is the scene's rounded −π/2).
+#[allow(clippy::approx_constant)]
+const UR5_HOME: [f64; 6] = [-2.8200, -1.3644, 0.5940, -0.8004, -1.5708, 1.8924];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fake(kin: KinArm, home: [f64; 6]) -> FakeController {
+    FakeController::start(FakeConfig {
+        initial_q: home,
+        kinematics: Some(Arc::new(kin)),
+        ..FakeConfig::default()
+    })
+    .unwrap()
+}
+
+fn q(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn cell_toml(dir: &Path, prep: &Path, ur10e: &FakeController, ur5: &FakeController) -> String {
+    let r = root();
+    let u = r.join("urdf");
+    // Each trigger copies the prepared capture in under a new stem, as a camera export would.
+    let copy = format!(
+        "n=$(ls {{dir}} | grep -c pose.json); for f in {p}/model_1.*; do cp \"$f\" \"{{dir}}/cap_$n${{f#{p}/model_1}}\"; done; for f in {p}/model_1_*; do cp \"$f\" \"{{dir}}/cap_$n${{f#{p}/model_1}}\"; done",
+        p = prep.display()
+    );
+    format!(
+        r#"
+[robots.ur10e]
+host = "127.0.0.1"
+rtde_port = {r10}
+dashboard_port = {d10}
+script_port = {s10}
+base = {{ xyz_m = [-0.55, 0.0, 0.0], rpy_rad = [0.0, 0.0, 3.14159265358979] }}
+home_q_rad = [{h10}]
+
+[robots.ur5]
+host = "127.0.0.1"
+rtde_port = {r5}
+dashboard_port = {d5}
+script_port = {s5}
+base = {{ xyz_m = [0.45, 0.25, 0.0], rpy_rad = [0.0, 0.0, 3.14159265] }}
+home_q_rad = [{h5}]
+
+[safety]
+watchdog_ms = 250
+state_timeout_ms = 250
+max_joint_speed_rad_per_s = 0.6
+max_tool_speed_m_per_s = 0.3
+max_cut_speed_m_per_s = 0.0021
+workspace_min_m = [-1.2, -1.2, -0.05]
+workspace_max_m = [1.2, 1.2, 1.5]
+
+[cautery]
+output = {{ kind = "standard", index = 0 }}
+power_w = 24.0
+
+[gripper]
+mode = "manual"
+max_retraction_m = 0.03
+
+[camera]
+dir = "{cap}"
+command = ["sh", "-c", {copy:?}]
+timeout_s = 20.0
+
+[procedure]
+tissue_pose = {{ xyz_m = [0.0, 0.0, 0.0] }}
+ur10e_urdf = "{u10}"
+tool_urdf = "{tool}"
+ur5_urdf = "{u5}"
+planner = {{ cuts = 1, offset_m = 0.001, pitch_rad = 0.4939, surface_model = "poly55" }}
+"#,
+        r10 = ur10e.rtde_addr().port(),
+        d10 = ur10e.dashboard_addr().port(),
+        s10 = ur10e.script_addr().port(),
+        r5 = ur5.rtde_addr().port(),
+        d5 = ur5.dashboard_addr().port(),
+        s5 = ur5.script_addr().port(),
+        h10 = q(&UR10E_HOME),
+        h5 = q(&UR5_HOME),
+        cap = dir.join("captures").display(),
+        u10 = u.join("ur10e.urdf").display(),
+        tool = u.join("cautery_tool.urdf").display(),
+        u5 = u.join("ur5.urdf").display(),
+    )
+}
+
+#[test]
+fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let prep = dir.path().join("prep");
+    // The synthetic camera's capture of model_1 at home stands in for the Zivid export.
+    let o = Command::new(env!("CARGO_BIN_EXE_carina"))
+        .args(["capture", "scenes/model_1.toml", "--out"])
+        .arg(&prep)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::create_dir_all(dir.path().join("captures")).unwrap();
+
+    let u = root().join("urdf");
+    let k10 =
+        KinArm::ur10e_from_urdf(u.join("ur10e.urdf"), Some(&u.join("cautery_tool.urdf"))).unwrap();
+    let k5 = KinArm::ur5_from_urdf(u.join("ur5.urdf"), None).unwrap();
+    let ur10e = fake(k10, UR10E_HOME);
+    let ur5 = fake(k5, UR5_HOME);
+    let cfg = dir.path().join("cell.toml");
+    std::fs::write(&cfg, cell_toml(dir.path(), &prep, &ur10e, &ur5)).unwrap();
+
+    let out = dir.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_carina"))
+        .args(["trial", "--backend", "ur", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Accept the segmentation, approve the cut, confirm the gripper pull.
+    child.stdin.take().unwrap().write_all(b"a\ny\n\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    let t = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("accept [a], draw boxes [d], reject [r]"), "{t}");
+    assert!(t.contains("approve the cut [y]"), "{t}");
+    assert!(
+        t.contains("[gripper] Pull the tissue back by 3.0 mm"),
+        "{t}"
+    );
+
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["backend"], "ur");
+    assert_eq!(s["workflow"]["completed"], true, "{s}");
+    assert_eq!(s["workflow"]["cuts"], 1, "{s}");
+    // The controller ran the cut and came home with the cautery output off.
+    let q_end = ur10e.q();
+    assert!(
+        q_end
+            .iter()
+            .zip(UR10E_HOME)
+            .all(|(a, b)| (a - b).abs() < 1e-3),
+        "{q_end:?}"
+    );
+    assert_eq!(ur10e.digital_outputs() & 1, 0, "cautery output off");
+    let cut_s = s["workflow"]["stage_clock_s"]["resect"].as_f64().unwrap();
+    let len_mm = std::fs::read_to_string(out.join("cycles.csv"))
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(3)
+        .unwrap()
+        .parse::<f64>()
+        .unwrap();
+    assert!(
+        cut_s > 0.9 * 2.0 * len_mm / 2.0,
+        "{cut_s} s for 2 × {len_mm} mm"
+    );
+    // The capture the workflow used was kept.
+    assert!(out.join("cycle_0_0.pose.json").is_file());
+}
+
+#[test]
+fn the_ur_trial_refuses_without_a_procedure_or_with_the_auto_supervisor() {
+    let dir = tempfile::tempdir().unwrap();
+    let example =
+        std::fs::read_to_string(root().join("crates/carina-ur/examples/cell.example.toml"))
+            .unwrap();
+    let no_proc = &example[..example.find("[procedure]").unwrap()];
+    let cfg = dir.path().join("cell.toml");
+    std::fs::create_dir_all(dir.path().join("captures")).unwrap();
+    std::fs::write(&cfg, no_proc).unwrap();
+    let run = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_carina"))
+            .args(["trial", "--backend", "ur", "--config"])
+            .arg(&cfg)
+            .args(extra)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let e = run(&[]);
+    assert!(e.contains("no [procedure] section"), "{e}");
+    std::fs::write(&cfg, &example).unwrap();
+    let e = run(&["--supervisor", "auto"]);
+    assert!(e.contains("refused on the UR backend"), "{e}");
+}
