@@ -197,7 +197,12 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<()> {
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
     };
-    let cfg = procedure_config(&scene.planner, &scene.supervisor, &scene.cautery);
+    let mut cfg = procedure_config(&scene.planner, &scene.supervisor, &scene.cautery);
+    // Where the jaws were clamped: a cell fact, like the tissue pose.
+    let g = carina_sim::cell::GRIP_POINT_IN_GRIPPER_BASE;
+    let grip_in_world =
+        backend.with_cell(|c| c.world_from_gripper_base()) * Point3::new(g[0], g[1], g[2]);
+    cfg.grip_x_m = Some((cell.world_from_trachea.inverse() * grip_in_world).x);
     let expert = SimExpert::new(&backend, &camera, scene.planner.offset_m);
     let terminal = TerminalSupervisor::stdio();
     let policy = opts.supervisor.unwrap_or(scene.supervisor.policy);

@@ -126,6 +126,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
     pcfg.power_w = cfg.cautery.power_w;
     pcfg.speed_m_per_s = proc.speed_m_per_s;
     pcfg.tension_per_cut_m = proc.tension_per_cut_m;
+    pcfg.grip_x_m = proc.grip_x_m;
     let supervisor = TerminalSupervisor::stdio();
     let clock = WallClock::new();
     let dev = Devices {

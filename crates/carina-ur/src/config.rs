@@ -225,6 +225,10 @@ pub struct ProcedureConfig {
     /// How far the gripper tensions the tumor after each cut (m).
     #[serde(default = "tension")]
     pub tension_per_cut_m: f64,
+    /// Where the gripper's jaws hold the tumor along the airway (trachea-frame x of the grip
+    /// point, m), measured when it is clamped; the first cut keeps clear of it.
+    #[serde(default)]
+    pub grip_x_m: Option<f64>,
 }
 
 fn interactive() -> SupervisorConfig {

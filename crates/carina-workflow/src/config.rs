@@ -23,6 +23,11 @@ pub struct ProcedureConfig {
     /// on top of the planner's jaw clearance: the segmented tumor bleeds past its true edge
     /// (2 mm measured on model_1's first snapshot), and the jaws sit at the true edge (m).
     pub gripper_margin_m: f64,
+    /// Where the gripper's jaws hold the tumor along the airway (trachea-frame x of the grip
+    /// point, m), when the cell knows it: the first cut then also stays the planner's jaw
+    /// clearance inside `grip − 1 mm`, whatever perception says (a tumor lobe may reach past
+    /// the jaws, so its perceived end is no guide to where they are).
+    pub grip_x_m: Option<f64>,
     /// Extra time a motion may take past its planned duration before it is a fault.
     pub motion_margin: Duration,
 }
@@ -39,6 +44,7 @@ impl ProcedureConfig {
             tension_per_cut_m: 0.003,
             max_reimages: 2,
             gripper_margin_m: 0.002,
+            grip_x_m: None,
             motion_margin: Duration::from_secs(5),
         }
     }

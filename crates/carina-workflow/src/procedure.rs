@@ -344,6 +344,10 @@ impl Run<'_, '_> {
                 let mut extent = carina_planner::tumor_extent(&tumor).in_stage(Stage::Planning)?;
                 self.carry.tumor_length_m = Some(extent.x_max_m - extent.x_min_m);
                 extent.x_max_m -= self.cfg.gripper_margin_m;
+                if let Some(g) = self.cfg.grip_x_m {
+                    // The grip point sits 1 mm outside the tumor end the jaw clearance assumes.
+                    extent.x_max_m = extent.x_max_m.min(g - 0.001);
+                }
                 let s = carina_planner::cut_schedule(&extent, p.cuts, &surface)
                     .in_stage(Stage::Planning)?;
                 self.carry.schedule = Some(s.clone());

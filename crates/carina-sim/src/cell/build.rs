@@ -28,7 +28,7 @@ pub const GRIPPER_URDF: &str = "../urdf/gripper.urdf";
 /// The cautery tool URDF, relative to the scene folder.
 pub const CAUTERY_URDF: &str = "../urdf/cautery_tool.urdf";
 /// `grip_point` in the gripper's base frame at stage position 0 (from `gripper.urdf`).
-const GRIP_POINT_IN_GRIPPER_BASE: [f64; 3] = [-0.03, 0.0, -0.005];
+pub const GRIP_POINT_IN_GRIPPER_BASE: [f64; 3] = [-0.03, 0.0, -0.005];
 
 /// A loaded arm before insertion: URDF robot (arm + tool merged), kinematics, base.
 struct ArmParts {

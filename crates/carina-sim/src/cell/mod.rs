@@ -6,7 +6,10 @@ pub mod motion;
 mod step;
 pub mod world;
 
-pub use build::{CAUTERY_URDF, ELECTRODE_LINK, GRIPPER_JOINT, GRIPPER_URDF, default_gripper_base};
+pub use build::{
+    CAUTERY_URDF, ELECTRODE_LINK, GRIP_POINT_IN_GRIPPER_BASE, GRIPPER_JOINT, GRIPPER_URDF,
+    default_gripper_base,
+};
 pub use hooks::{PairFilter, adjacent_links};
 
 use crate::robot::{PhysRobot, ServoGains};
