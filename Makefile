@@ -38,7 +38,8 @@ lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
-# Python tools used only as independent oracles and baselines (never by the binary).
+# The project venv: ONNX Runtime (the onnxruntime wheel, loaded by the binary), onnx (training
+# export) and the Python tools used only as independent oracles and baselines.
 $(STAMP): requirements-dev.txt
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt

@@ -3,6 +3,7 @@
 
 use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
 use carina_hal::{Result, RgbdCamera};
+use carina_perception::mask_box;
 use carina_sim::SimCamera;
 use std::sync::Mutex;
 
@@ -44,24 +45,7 @@ impl Truth {
 
     /// The true box of `class` (tight around its pixels), if any pixel has it.
     pub fn bbox(&self, class: DetectionClass) -> Option<Box2> {
-        let ids = labels_of(class);
-        let w = self.width_px as usize;
-        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-        for (i, l) in self.label.iter().enumerate() {
-            if ids.contains(l) {
-                let (x, y) = (i % w, i / w);
-                x0 = x0.min(x);
-                y0 = y0.min(y);
-                x1 = x1.max(x + 1);
-                y1 = y1.max(y + 1);
-            }
-        }
-        (x0 != usize::MAX).then_some(Box2 {
-            min_x_px: x0 as f64,
-            min_y_px: y0 as f64,
-            max_x_px: x1 as f64,
-            max_y_px: y1 as f64,
-        })
+        mask_box(&self.mask(class))
     }
 
     /// The boxes an expert would draw: one per class present, score 1.
