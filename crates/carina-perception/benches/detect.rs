@@ -1,0 +1,52 @@
+//! Detection speed of the shipped CNN on the held-out frames of `datasets/synthetic_small`, at
+//! the dataset's 612 × 512 and at the sim trial's 1224 × 1024, against the nearest-colour
+//! baseline model run through the same pipeline in the same process (the ratio is the CNN's
+//! cost over preprocessing + class map + boxes).
+//!
+//! `cargo bench -p carina-perception --bench detect` (needs ONNX Runtime: `make venv`).
+//! Frames are cycled so that `OnnxPerception`'s one-frame cache never answers.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use carina_core::RgbdFrame;
+use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
+use carina_perception::{BASELINE_MODEL, DEFAULT_MODEL, Detector};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn bench(c: &mut Criterion) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let ort = find_onnxruntime(&root).unwrap_or_else(|e| panic!("{e}"));
+    let small: Vec<RgbdFrame> = common::load(&root.join("datasets/synthetic_small"))
+        .unwrap()
+        .into_iter()
+        .map(|s| s.frame)
+        .collect();
+    let big: Vec<RgbdFrame> = small
+        .iter()
+        .take(4)
+        .map(|f| common::upsample2(f).unwrap())
+        .collect();
+    let mut g = c.benchmark_group("detect");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    for (name, file) in [("cnn", DEFAULT_MODEL), ("colour_baseline", BASELINE_MODEL)] {
+        let model = OnnxPerception::load(&root.join(file), &ort).unwrap();
+        for (res, frames) in [("612x512", &small), ("1224x1024", &big)] {
+            let mut i = 0;
+            g.bench_function(format!("{name}/{res}"), |b| {
+                b.iter(|| {
+                    i = (i + 1) % frames.len();
+                    black_box(model.detect(&frames[i]).unwrap())
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
