@@ -236,3 +236,22 @@ fn missing_model_file_is_a_clear_error() {
         "{err}"
     );
 }
+
+#[test]
+fn malformed_or_foreign_model_files_are_clear_errors() -> Result<()> {
+    let root = root();
+    let ort = find_onnxruntime(&root).unwrap_or_else(|e| panic!("{e}"));
+    let dir = tempfile::tempdir()?;
+    // Not an ONNX file at all.
+    let junk = dir.path().join("junk.onnx");
+    std::fs::write(&junk, b"this is not a protobuf")?;
+    let err = OnnxPerception::load(&junk, &ort).unwrap_err().to_string();
+    assert!(err.contains("junk.onnx"), "{err}");
+    // A valid ONNX file cut short.
+    let cut = dir.path().join("cut.onnx");
+    let bytes = std::fs::read(root.join(DEFAULT_MODEL))?;
+    std::fs::write(&cut, &bytes[..bytes.len() / 2])?;
+    let err = OnnxPerception::load(&cut, &ort).unwrap_err().to_string();
+    assert!(err.contains("cut.onnx"), "{err}");
+    Ok(())
+}
