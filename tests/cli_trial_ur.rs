@@ -42,11 +42,14 @@ fn q(v: &[f64]) -> String {
 fn cell_toml(dir: &Path, prep: &Path, ur10e: &FakeController, ur5: &FakeController) -> String {
     let r = root();
     let u = r.join("urdf");
-    // Each trigger copies the prepared capture in under a new stem, as a camera export would.
+    // Each trigger copies the prepared capture in under a new stem, as a camera SDK's export
+    // would: no pose file (the pose comes from the UR5's joints and the hand-eye calibration),
+    // the intrinsics last.
     let copy = format!(
-        "n=$(ls {{dir}} | grep -c pose.json); for f in {p}/model_1.*; do cp \"$f\" \"{{dir}}/cap_$n${{f#{p}/model_1}}\"; done; for f in {p}/model_1_*; do cp \"$f\" \"{{dir}}/cap_$n${{f#{p}/model_1}}\"; done",
+        "n=$(ls {{dir}} | grep -c intrinsics.json); for f in {p}/model_1.* {p}/model_1_*; do case \"$f\" in *.pose.json|*.intrinsics.json) continue;; esac; cp \"$f\" \"{{dir}}/cap_$n${{f#{p}/model_1}}\"; done; cp {p}/model_1.intrinsics.json \"{{dir}}/cap_$n.intrinsics.json\"",
         p = prep.display()
     );
+    let (xyz, rpy) = hand_eye();
     format!(
         r#"
 [robots.ur10e]
@@ -86,6 +89,7 @@ max_retraction_m = 0.03
 dir = "{cap}"
 command = ["sh", "-c", {copy:?}]
 timeout_s = 20.0
+ur5_flange_from_camera = {{ xyz_m = [{xyz}], rpy_rad = [{rpy}] }}
 
 [procedure]
 tissue_pose = {{ xyz_m = [0.0, 0.0, 0.0] }}
@@ -106,7 +110,21 @@ planner = {{ cuts = 1, offset_m = 0.001, pitch_rad = 0.4939, surface_model = "po
         u10 = u.join("ur10e.urdf").display(),
         tool = u.join("cautery_tool.urdf").display(),
         u5 = u.join("ur5.urdf").display(),
+        xyz = q(&xyz),
+        rpy = q(&rpy),
     )
+}
+
+/// model_1's hand-eye calibration (`ur5_flange_from_camera`), as the simulated cell has it.
+fn hand_eye() -> ([f64; 3], [f64; 3]) {
+    let scene = carina_core::scene::Scene::load(root().join("scenes/model_1.toml")).unwrap();
+    let p = carina_sim::SimBackend::from_scene(&scene)
+        .unwrap()
+        .calibration()
+        .ur5_flange_from_camera;
+    let (r, pi, y) = p.rotation.euler_angles();
+    let t = p.translation.vector;
+    ([t.x, t.y, t.z], [r, pi, y])
 }
 
 #[test]
@@ -190,8 +208,21 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
         cut_s > 0.9 * 2.0 * len_mm / 2.0,
         "{cut_s} s for 2 × {len_mm} mm"
     );
-    // The capture the workflow used was kept.
-    assert!(out.join("cycle_0_0.pose.json").is_file());
+    // The capture the workflow used was kept, with the pose measured from the UR5's joints and
+    // the hand-eye calibration: the same as the synthetic camera's own (estimated) pose.
+    let pose = |p: &Path| {
+        let j: carina_core::io::capture::PoseJson =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        j.to_pose(p).unwrap()
+    };
+    let (dt, dr) = carina_core::pose::pose_distance(
+        &pose(&out.join("cycle_0_0.pose.json")),
+        &pose(&prep.join("model_1.pose.json")),
+    );
+    assert!(
+        dt < 1e-5 && dr < 1e-5,
+        "measured camera pose off by {dt} m, {dr} rad"
+    );
 }
 
 #[test]

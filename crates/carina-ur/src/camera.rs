@@ -4,7 +4,7 @@
 use crate::{Result, UrError};
 pub use carina_core::io::capture::{CapturePaths, PoseJson};
 use carina_core::io::{ReadOptions, read_point_cloud_with};
-use carina_core::{CameraIntrinsics, Frame, RgbdFrame};
+use carina_core::{CameraIntrinsics, Frame, Pose, RgbdFrame};
 use carina_hal::{HalError, RgbdCamera};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -104,14 +104,31 @@ pub fn write_capture(dir: &Path, stem: &str, frame: &RgbdFrame) -> Result<()> {
 
 /// Reads capture `stem` from `dir`. `scale` converts cloud units to metres.
 pub fn read_capture(dir: &Path, stem: &str, scale: f64, timestamp_s: f64) -> Result<RgbdFrame> {
+    read_capture_posed(dir, stem, scale, timestamp_s, None)
+}
+
+/// As [`read_capture`]; with `world_from_camera` given, the capture's `.pose.json` is not read
+/// (it need not exist).
+pub fn read_capture_posed(
+    dir: &Path,
+    stem: &str,
+    scale: f64,
+    timestamp_s: f64,
+    world_from_camera: Option<Pose>,
+) -> Result<RgbdFrame> {
     let [mut cloud_p, png_p, k_p, pose_p] = capture_paths(dir, stem);
     if !cloud_p.exists() {
         cloud_p = dir.join(format!("{stem}.ply"));
     }
     let k: CameraIntrinsics = read_json(&k_p)?;
     k.validate().map_err(|e| cap_err(&k_p, e.to_string()))?;
-    let pose: PoseJson = read_json(&pose_p)?;
-    let world_from_camera = pose.to_pose(&pose_p)?;
+    let world_from_camera = match world_from_camera {
+        Some(p) => p,
+        None => {
+            let pose: PoseJson = read_json(&pose_p)?;
+            pose.to_pose(&pose_p)?
+        }
+    };
     let cloud = read_point_cloud_with(
         &cloud_p,
         &ReadOptions {
@@ -163,7 +180,13 @@ pub struct CaptureCamera {
     scale: f64,
     seen: Mutex<BTreeSet<String>>,
     started: Instant,
+    pose_source: Option<PoseSource>,
+    skip_existing: bool,
 }
+
+/// Measures `world_from_camera` at capture time (the camera arm's joints and the hand-eye
+/// calibration) instead of reading it from the capture.
+pub type PoseSource = Box<dyn Fn() -> Result<Pose> + Send + Sync>;
 
 impl CaptureCamera {
     /// Watches `dir`. Captures already there are used first unless `skip_existing`.
@@ -185,6 +208,8 @@ impl CaptureCamera {
             scale,
             seen: Mutex::new(BTreeSet::new()),
             started: Instant::now(),
+            pose_source: None,
+            skip_existing,
         };
         if skip_existing {
             let stems = cam.complete_stems()?;
@@ -204,7 +229,7 @@ impl CaptureCamera {
             .filter_map(|e| {
                 e.file_name()
                     .to_str()
-                    .and_then(|n| n.strip_suffix(".pose.json"))
+                    .and_then(|n| n.strip_suffix(self.marker()))
                     .map(String::from)
             })
             .collect())
@@ -243,8 +268,35 @@ impl CaptureCamera {
         }
     }
 
+    /// The file whose arrival marks a capture complete (written last by the exporter): the
+    /// pose, or the intrinsics when the pose is measured instead.
+    fn marker(&self) -> &'static str {
+        if self.pose_source.is_some() {
+            ".intrinsics.json"
+        } else {
+            ".pose.json"
+        }
+    }
+
+    /// Takes `world_from_camera` from `source`, measured just before each capture is
+    /// triggered, instead of from the capture's `.pose.json`; a capture is then complete once
+    /// its `.intrinsics.json` exists (the exporter writes it last).
+    pub fn with_pose_source(mut self, source: PoseSource) -> Result<Self> {
+        self.pose_source = Some(source);
+        if self.skip_existing {
+            // Captures already there, recognised by the new marker, stay skipped.
+            let stems = self.complete_stems()?;
+            self.seen
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .extend(stems);
+        }
+        Ok(self)
+    }
+
     /// Takes the next capture.
     pub fn next_capture(&self) -> Result<RgbdFrame> {
+        let measured = self.pose_source.as_ref().map(|f| f()).transpose()?;
         self.trigger()?;
         let deadline = Instant::now() + self.timeout;
         loop {
@@ -258,11 +310,12 @@ impl CaptureCamera {
                     .lock()
                     .unwrap_or_else(|e| e.into_inner())
                     .insert(stem.clone());
-                return read_capture(
+                return read_capture_posed(
                     &self.dir,
                     &stem,
                     self.scale,
                     self.started.elapsed().as_secs_f64(),
+                    measured,
                 );
             }
             if Instant::now() > deadline {

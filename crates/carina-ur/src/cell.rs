@@ -1,12 +1,12 @@
 //! The hardware cell from `cell.toml`: both arms connected and wrapped in the safety guards,
 //! the cautery, the gripper and the capture camera; and `hw check`.
 
-use crate::Result;
 use crate::camera::CaptureCamera;
 use crate::config::{CellConfig, GripperConfig, RobotConfig};
 use crate::guard::{CutSpeedGuard, cut_speed_guard};
 use crate::io::{DigitalOutputGripper, ManualGripper, UrCautery};
 use crate::robot::{LinkConfig, RobotReport, UrRobot, inspect};
+use crate::{Result, UrError};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
 use carina_hal::guard::{JointLimitGuard, WorkspaceBox, WorkspaceGuard};
 use carina_hal::{Cautery, Gripper};
@@ -206,13 +206,27 @@ impl UrCell {
                 DigitalOutputGripper::new(Arc::clone(&ur10e), *output, *stroke_m),
             ),
         };
-        let camera = CaptureCamera::new(
+        let mut camera = CaptureCamera::new(
             &cfg.camera.dir,
             cfg.camera.command.clone(),
             Duration::from_secs_f64(cfg.camera.timeout_s),
             cfg.camera.scale,
             true,
         )?;
+        if let Some(hand_eye) = &cfg.camera.ur5_flange_from_camera {
+            // The UR5's own FK is base_from_tcp; the hand-eye pose is taken from the flange, so
+            // the UR5 kinematics passed here must have no tool (tcp = flange).
+            let robot = Arc::clone(&ur5);
+            let fk = Arc::clone(&ur5_fk);
+            let world_from_base = r5.base.to_pose();
+            let flange_from_camera = hand_eye.to_pose();
+            camera = camera.with_pose_source(Box::new(move || {
+                let q = carina_hal::Arm::joint_state(&*robot)
+                    .map_err(|e| UrError::Fault(format!("ur5 joints for the camera pose: {e}")))?
+                    .positions_rad;
+                Ok(world_from_base * fk.base_from_tcp(&q) * flange_from_camera)
+            }))?;
+        }
         let c: Arc<dyn Cautery> = cautery.clone();
         Ok(Self {
             ur10e: guard_arm(ur10e, ur10e_fk, r10.base.to_pose(), cfg, Arc::clone(&c)),

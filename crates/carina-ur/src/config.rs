@@ -193,6 +193,12 @@ pub struct CameraConfig {
     /// Factor from file units to metres (0.001 for Zivid's millimetres).
     #[serde(default = "one")]
     pub scale: f64,
+    /// Hand-eye calibration `ur5_flange_from_camera` (optical frame). When set, each capture's
+    /// `world_from_camera` is `robots.ur5.base × FK(UR5 joints read over RTDE at the capture) ×
+    /// this`, and captures need no `.pose.json` (a camera SDK's export has none). When not set,
+    /// every capture must carry its `.pose.json`.
+    #[serde(default)]
+    pub ur5_flange_from_camera: Option<PoseConfig>,
 }
 
 fn one() -> f64 {

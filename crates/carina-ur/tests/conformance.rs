@@ -152,3 +152,56 @@ fn malformed_captures_name_the_file() {
         "{e}"
     );
 }
+
+#[test]
+fn a_measured_pose_replaces_the_pose_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let frame = plane_frame();
+    // An earlier export without a pose file is skipped like any existing capture.
+    write_capture(dir.path(), "old", &frame).unwrap();
+    std::fs::remove_file(dir.path().join("old.pose.json")).unwrap();
+    let measured = Pose::translation(-0.3, 0.05, 0.7);
+    let calls = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let counter = calls.clone();
+    let cam = CaptureCamera::new(
+        dir.path(),
+        Vec::new(),
+        Duration::from_millis(300),
+        1.0,
+        true,
+    )
+    .unwrap()
+    .with_pose_source(Box::new(move || {
+        counter.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Ok(measured)
+    }))
+    .unwrap();
+    let e = cam.next_capture().unwrap_err().to_string();
+    assert!(
+        e.contains("no new capture"),
+        "the old export was skipped: {e}"
+    );
+    // A camera SDK's export: cloud, colour and intrinsics, no pose file.
+    write_capture(dir.path(), "zivid_0001", &frame).unwrap();
+    std::fs::remove_file(dir.path().join("zivid_0001.pose.json")).unwrap();
+    let back = cam.next_capture().unwrap();
+    let (dt, dr) = carina_core::pose::pose_distance(&back.world_from_camera, &measured);
+    assert!(dt < 1e-12 && dr < 1e-12, "{:?}", back.world_from_camera);
+    assert_eq!(back.color, frame.color);
+    assert_eq!(calls.load(std::sync::atomic::Ordering::SeqCst), 2);
+    // A failing measurement is the capture's error: no frame with a made-up pose.
+    let failing = CaptureCamera::new(
+        dir.path(),
+        Vec::new(),
+        Duration::from_millis(100),
+        1.0,
+        false,
+    )
+    .unwrap()
+    .with_pose_source(Box::new(|| {
+        Err(carina_ur::UrError::Fault("ur5 joints unavailable".into()))
+    }))
+    .unwrap();
+    let e = failing.next_capture().unwrap_err().to_string();
+    assert!(e.contains("ur5 joints unavailable"), "{e}");
+}
