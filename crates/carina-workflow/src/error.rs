@@ -22,9 +22,6 @@ pub enum WorkflowError {
     /// Fitting or planning failed.
     #[error(transparent)]
     Planner(#[from] carina_planner::PlannerError),
-    /// The supervisor's answer cannot be used.
-    #[error("supervisor: {0}")]
-    Supervisor(String),
 }
 
 /// Result of a workflow stage.
