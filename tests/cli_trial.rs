@@ -97,3 +97,47 @@ fn bad_invocations_are_clear_errors() {
     assert!(!o.status.success());
     assert!(text(&o).contains("no_such.onnx"), "{}", text(&o));
 }
+
+#[test]
+fn a_person_can_supervise_the_sim_trial_and_a_rejection_reimages() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("i");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_carina"))
+        .args([
+            "trial",
+            "scenes/model_1.toml",
+            "--cuts",
+            "1",
+            "--supervisor",
+            "interactive",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Reject the first segmentation, accept the second, approve the cut.
+    child.stdin.take().unwrap().write_all(b"r\na\ny\n").unwrap();
+    let o = child.wait_with_output().unwrap();
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert_eq!(
+        t.matches("accept [a], draw boxes [d], reject [r]").count(),
+        2,
+        "{t}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let w = &s["workflow"];
+    assert_eq!(w["completed"], true, "{w}");
+    assert_eq!(
+        (w["images"].as_u64(), w["supervisor_interventions"].as_u64()),
+        (Some(2), Some(1)),
+        "{w}"
+    );
+    assert_eq!(s["supervisor"], "interactive (terminal)");
+}
