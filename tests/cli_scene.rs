@@ -1,24 +1,10 @@
 //! End-to-end: `carina scene check` on shipped and broken scenes.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
+use common::{carina, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn carina(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carina"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("carina runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -3,24 +3,11 @@
 //! determines the outcome; bad invocations are clear errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
+use common::{carina, text};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn carina(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carina"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("carina runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use std::process::Command;
 
 fn trial(out: &Path) -> serde_json::Value {
     let out_s = out.to_str().unwrap();
