@@ -9,7 +9,7 @@
 //!   checks the path against the true trachea surface + offset and rejects (re-image) if any tool
 //!   position is more than [`PATH_TOLERANCE_M`] off.
 
-use crate::trial::truth::LabeledCamera;
+use crate::trial::truth::{LabeledCamera, heights_above_goal_m};
 use carina_core::{DetectionClass, Frame};
 use carina_hal::{CutReview, Decision, SegmentationReview, Supervisor};
 use carina_perception::box_iou;
@@ -104,21 +104,17 @@ impl Supervisor for SimExpert<'_> {
                 reason: format!("path in {:?}, expected world", review.path.frame),
             };
         }
-        let offset_m = self.offset_m;
-        let worst_m = self.backend.with_cell(|c| {
-            let trachea_from_world = c.tissue().world_from_trachea().inverse();
-            review
-                .path
-                .frame_from_tip
-                .iter()
-                .map(|pose| {
-                    let p = trachea_from_world * nalgebra::Point3::from(pose.translation.vector);
-                    c.tissue()
-                        .trachea_surface_z(p.x, p.y)
-                        .map_or(f64::INFINITY, |z| (p.z - (z + offset_m)).abs())
-                })
-                .fold(0.0, f64::max)
-        });
+        let tips: Vec<_> = review
+            .path
+            .frame_from_tip
+            .iter()
+            .map(|pose| nalgebra::Point3::from(pose.translation.vector))
+            .collect();
+        // A tip with no true surface under it counts as infinitely off.
+        let worst_m = heights_above_goal_m(self.backend, tips.iter(), self.offset_m)
+            .into_iter()
+            .map(|h| h.map_or(f64::INFINITY, f64::abs))
+            .fold(0.0, f64::max);
         if worst_m <= PATH_TOLERANCE_M {
             self.note(format!(
                 "cycle {}: self-supervision RMSE flagged; path within {:.2} mm of the true surface + offset: expert approves",

@@ -4,7 +4,7 @@
 use crate::scripted::report::{distance_to_polyline, write_json};
 use crate::trial::expert::SimExpert;
 use crate::trial::output::{CycleTruth, IouSummary, WorkflowSummary, write_cycles_csv};
-use crate::trial::truth::LabeledCamera;
+use crate::trial::truth::{LabeledCamera, heights_above_goal_m};
 use crate::trial::{TrialOptions, load_perception, procedure_config};
 use anyhow::{Context, Result, bail};
 use carina_core::io::capture::{CapturePaths, write_capture};
@@ -136,21 +136,13 @@ impl Observer for SimObserver<'_> {
             .map(|p| self.world_from_trachea * p)
             .collect();
         // The planned path against the true surface + offset.
-        let offset_m = self.goal.offset_m;
-        let (lo, hi) = self.backend.with_cell(|c| {
-            let trachea_from_world = c.tissue().world_from_trachea().inverse();
-            self.path_in_world
-                .iter()
-                .filter_map(|p| {
-                    let q = trachea_from_world * p;
-                    c.tissue()
-                        .trachea_surface_z(q.x, q.y)
-                        .map(|z| q.z - (z + offset_m))
-                })
+        let (lo, hi) =
+            heights_above_goal_m(self.backend, self.path_in_world.iter(), self.goal.offset_m)
+                .into_iter()
+                .flatten()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
                     (lo.min(d), hi.max(d))
-                })
-        });
+                });
         let t = self.truth(cycle);
         t.path_below_goal_mm = lo.is_finite().then_some(lo * 1e3);
         t.path_above_goal_mm = hi.is_finite().then_some(hi * 1e3);

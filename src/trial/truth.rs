@@ -4,7 +4,8 @@
 use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
 use carina_hal::{Result, RgbdCamera};
 use carina_perception::mask_box;
-use carina_sim::SimCamera;
+use carina_sim::{SimBackend, SimCamera};
+use nalgebra::Point3;
 use std::sync::Mutex;
 
 /// Label ids of `carina_camera::surface`.
@@ -61,6 +62,26 @@ impl Truth {
             })
             .collect()
     }
+}
+
+/// Signed height (m) of each point (world frame) above the true trachea surface + `offset_m`:
+/// the cut's goal. `None` where the tissue has no trachea surface under the point.
+pub fn heights_above_goal_m<'p>(
+    backend: &SimBackend,
+    points_in_world: impl Iterator<Item = &'p Point3<f64>>,
+    offset_m: f64,
+) -> Vec<Option<f64>> {
+    backend.with_cell(|c| {
+        let trachea_from_world = c.tissue().world_from_trachea().inverse();
+        points_in_world
+            .map(|p| {
+                let q = trachea_from_world * p;
+                c.tissue()
+                    .trachea_surface_z(q.x, q.y)
+                    .map(|z| q.z - (z + offset_m))
+            })
+            .collect()
+    })
 }
 
 /// The simulated camera, keeping the label image of its latest capture.

@@ -89,11 +89,8 @@ impl SimCamera {
         let mut cell = lock(&self.cell);
         let frame = render_cell(&mut cell, self.threads)?;
         let estimate = cell.estimated_world_from_camera();
-        let label = frame.label.clone();
-        Ok((
-            frame.to_rgbd(estimate, cell.time_s()).map_err(backend)?,
-            label,
-        ))
+        let rgbd = frame.to_rgbd(estimate, cell.time_s()).map_err(backend)?;
+        Ok((rgbd, frame.label))
     }
 }
 

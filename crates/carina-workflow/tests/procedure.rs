@@ -122,23 +122,11 @@ impl LabelPerception {
 }
 
 fn bbox(label: &[u8], id: u8) -> Option<Box2> {
-    let mut b: Option<Box2> = None;
-    for (i, l) in label.iter().enumerate() {
-        if *l == id {
-            let (x, y) = ((i as u32 % W) as f64, (i as u32 / W) as f64);
-            let e = b.get_or_insert(Box2 {
-                min_x_px: x,
-                min_y_px: y,
-                max_x_px: x + 1.0,
-                max_y_px: y + 1.0,
-            });
-            e.min_x_px = e.min_x_px.min(x);
-            e.min_y_px = e.min_y_px.min(y);
-            e.max_x_px = e.max_x_px.max(x + 1.0);
-            e.max_y_px = e.max_y_px.max(y + 1.0);
-        }
-    }
-    b
+    carina_perception::mask_box(&Mask {
+        width_px: W,
+        height_px: H,
+        data: label.iter().map(|l| *l == id).collect(),
+    })
 }
 
 fn id_of(class: DetectionClass) -> u8 {
