@@ -1,5 +1,6 @@
 //! The rule that keeps the twin honest: the workflow and everything it depends on never pull in
-//! the simulator, the UR backend or rapier (ARCHITECTURE.md, "Crates and who may depend on whom").
+//! the simulator, the UR backend, rapier, the ground truth (the voxel tissue, the synthetic
+//! camera), the trial runners or the recorder (docs/architecture.md, "Who may depend on whom").
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::process::Command;
@@ -20,6 +21,10 @@ const FORBIDDEN: &[&str] = &[
     "parry3d",
     "carina-sim",
     "carina-ur",
+    "carina-tissue",
+    "carina-camera",
+    "carina-trial",
+    "carina-viz",
 ];
 
 fn cargo() -> Command {
@@ -105,7 +110,14 @@ fn the_check_itself_sees_backend_dependencies() {
     // The root package wires the simulator in; if the tree query could not see rapier and
     // carina-sim there, the rule test above would pass vacuously.
     let deps = dependency_names("carina");
-    for needed in ["carina-sim", "rapier3d", "carina-ur"] {
+    for needed in [
+        "carina-sim",
+        "rapier3d",
+        "carina-ur",
+        "carina-tissue",
+        "carina-camera",
+        "carina-trial",
+    ] {
         assert!(
             deps.iter().any(|d| d == needed),
             "{needed} not seen in the tree of `carina`: {deps:?}"

@@ -6,7 +6,6 @@ pub mod fit_study;
 pub mod hw;
 pub mod robot;
 pub mod scene;
-pub mod scripted;
 pub mod trial;
 
 use clap::{Parser, Subcommand};
@@ -39,9 +38,9 @@ pub enum Command {
     Dataset(dataset::DatasetArgs),
     /// Real hardware: connect to the UR10e and UR5 and report, without moving anything.
     Hw(hw::HwArgs),
-    /// Open-loop scripted resection on the simulated cell: cuts planned on the ground-truth
-    /// trachea surface, executed through the hal traits; writes summary.json and cycles.csv.
-    Scripted(scripted::ScriptedArgs),
+    /// The workflow on the simulated cell with the sim's ground-truth perception instead of the
+    /// ONNX model (`carina trial SCENE --perception truth`): everything but perception is tested.
+    Scripted(trial::ScriptedArgs),
     /// The resection workflow: perception, surface fit, planner, supervisor and the
     /// Reach-in / Resect / Retract cycle, on the simulated cell (a scene) or the real UR cell
     /// (`--backend ur --config cell.toml`); writes summary.json and cycles.csv.
@@ -58,7 +57,7 @@ pub fn main() -> ExitCode {
         Command::Capture(a) => capture::run(a),
         Command::Dataset(a) => dataset::run(a),
         Command::Hw(a) => hw::run(a),
-        Command::Scripted(a) => scripted::run(a),
+        Command::Scripted(a) => trial::run_scripted(a),
         Command::Trial(a) => trial::run(a),
     };
     match result {

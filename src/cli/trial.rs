@@ -1,9 +1,10 @@
 //! `carina trial`: the full resection workflow on the simulated cell (a scene) or on the real
-//! UR cell (`--backend ur --config cell.toml`).
+//! UR cell (`--backend ur --config cell.toml`); `carina scripted` is the same with the sim's
+//! ground-truth perception.
 
-use crate::trial::{TrialOptions, sim, ur};
 use anyhow::{Result, bail};
 use carina_core::scene::SupervisorPolicy;
+use carina_trial::{PerceptionChoice, TrialOptions, TrialOutcome, sim, ur};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -25,6 +26,15 @@ pub enum SupervisorArg {
     Interactive,
 }
 
+/// Perception choice on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PerceptionArg {
+    /// The ONNX model (`--model`, default the shipped one).
+    Model,
+    /// The simulated camera's ground-truth labels (sim only; no ONNX Runtime needed).
+    Truth,
+}
+
 /// Arguments of `carina trial`.
 #[derive(Debug, Args)]
 pub struct TrialArgs {
@@ -36,6 +46,19 @@ pub struct TrialArgs {
     /// The hardware cell (`--backend ur`); see crates/carina-ur/examples/cell.example.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Perception: the ONNX model or the sim's ground truth.
+    #[arg(long, value_enum, default_value_t = PerceptionArg::Model)]
+    pub perception: PerceptionArg,
+    /// ONNX perception model (default: the shipped `models/` one).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+/// Arguments shared by `carina trial` and `carina scripted`.
+#[derive(Debug, Args)]
+pub struct CommonArgs {
     /// Output folder (default `sim_results/trial_<scene>` or `sim_results/trial_ur`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -48,35 +71,83 @@ pub struct TrialArgs {
     /// Write every capture (always on for `--backend ur`).
     #[arg(long)]
     pub captures: bool,
-    /// ONNX perception model (default: the shipped `models/` one).
-    #[arg(long)]
-    pub model: Option<PathBuf>,
+}
+
+/// Arguments of `carina scripted`: `carina trial --perception truth` on a scene.
+#[derive(Debug, Args)]
+pub struct ScriptedArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+fn options(common: &CommonArgs, perception: PerceptionChoice) -> TrialOptions {
+    TrialOptions {
+        out: common.out.clone(),
+        cuts: common.cuts,
+        supervisor: common.supervisor.map(|s| match s {
+            SupervisorArg::Auto => SupervisorPolicy::Auto,
+            SupervisorArg::Interactive => SupervisorPolicy::Interactive,
+        }),
+        captures: common.captures,
+        perception,
+    }
+}
+
+/// Prints a run's result; an incomplete run or a lost capture is an error after the results
+/// were written.
+fn report(outcome: TrialOutcome) -> Result<()> {
+    println!("{}", outcome.headline);
+    println!("results in {}", outcome.out.display());
+    if let Some(e) = outcome.observer_error {
+        bail!("{e} (results in {})", outcome.out.display());
+    }
+    if !outcome.completed {
+        bail!(
+            "the trial did not complete: {:?} (partial results in {})",
+            outcome.ended,
+            outcome.out.display()
+        );
+    }
+    Ok(())
 }
 
 /// Runs `carina trial`.
 pub fn run(args: &TrialArgs) -> Result<()> {
-    let opts = TrialOptions {
-        out: args.out.clone(),
-        cuts: args.cuts,
-        supervisor: args.supervisor.map(|s| match s {
-            SupervisorArg::Auto => SupervisorPolicy::Auto,
-            SupervisorArg::Interactive => SupervisorPolicy::Interactive,
-        }),
-        captures: args.captures,
-        model: args.model.clone(),
+    let perception = match (args.perception, &args.model) {
+        (PerceptionArg::Model, None) => PerceptionChoice::Model,
+        (PerceptionArg::Model, Some(m)) => PerceptionChoice::ModelFile(m.clone()),
+        (PerceptionArg::Truth, None) => PerceptionChoice::Truth,
+        (PerceptionArg::Truth, Some(_)) => {
+            bail!("--model is for --perception model; --perception truth uses no model")
+        }
     };
-    match (args.backend, &args.scene, &args.config) {
-        (Backend::Sim, Some(scene), None) => sim::run(scene, &opts),
+    let opts = options(&args.common, perception);
+    let outcome = match (args.backend, &args.scene, &args.config) {
+        (Backend::Sim, Some(scene), None) => sim::run(scene, &opts)?,
         (Backend::Sim, None, _) => {
             bail!("the sim backend needs a scene file: carina trial scenes/model_1.toml")
         }
         (Backend::Sim, Some(_), Some(_)) => {
             bail!("--config is for --backend ur; the sim backend reads the scene file")
         }
-        (Backend::Ur, None, Some(config)) => ur::run(config, &opts),
+        (Backend::Ur, None, Some(config)) => ur::run(config, &opts)?,
         (Backend::Ur, _, None) => bail!("--backend ur needs --config cell.toml"),
         (Backend::Ur, Some(_), Some(_)) => {
             bail!("--backend ur reads the cell from --config; drop the scene argument")
         }
+    };
+    report(outcome)
+}
+
+/// Runs `carina scripted`.
+pub fn run_scripted(args: &ScriptedArgs) -> Result<()> {
+    let mut opts = options(&args.common, PerceptionChoice::Truth);
+    if opts.out.is_none() {
+        // Its own default folder, so it never overwrites the perception trial's.
+        let name = carina_core::scene::Scene::load(&args.scene)?.name;
+        opts.out = Some(PathBuf::from("sim_results").join(format!("scripted_{name}")));
     }
+    report(sim::run(&args.scene, &opts)?)
 }

@@ -3,13 +3,17 @@
 
 use std::process::{Command, Output};
 
+/// `carina` as a command to run from the repository root (for extra arguments, environment
+/// or standard input).
+pub fn command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_carina"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
 /// Runs `carina` with `args` from the repository root.
 pub fn carina(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carina"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("carina runs")
+    command().args(args).output().expect("carina runs")
 }
 
 /// Standard output and standard error, together.

@@ -1,5 +1,5 @@
-//! Reads the four real PCL files of `shared/reference/pcd-samples` (written by the Point Cloud
-//! Library). Expected coordinates were decoded independently (a separate Python/numpy LZF
+//! Reads the four real PCL files shipped in `tests/data/pcl` (written by the Point Cloud
+//! Library; origin and licence in its README). Expected coordinates were decoded independently (a separate Python/numpy LZF
 //! decoder) and are the f32 values stored in the files.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -7,14 +7,12 @@ use carina_core::io::{PcdFormat, read_point_cloud, write_pcd};
 use carina_core::nalgebra::Point3;
 use std::path::PathBuf;
 
-/// `<workspace root>/../shared/reference/pcd-samples` (CI copies shared/ beside the clone).
+/// The shipped PCL sample files.
 fn samples() -> PathBuf {
-    let dir =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/pcd-samples");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/pcl");
     assert!(
         dir.join("README.md").is_file(),
-        "the PCL sample files are missing: expected them in {} (shared/reference/pcd-samples beside the \
-         workspace); these tests cannot pass without them",
+        "the PCL sample files are missing from {}",
         dir.display()
     );
     dir

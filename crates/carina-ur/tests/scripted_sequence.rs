@@ -1,22 +1,22 @@
-//! A scripted sequence written only against the hal traits — capture, reach-in, a straight
-//! 2 mm/s line with the cautery on, retract home — run end to end against the UR backend
-//! (fake controller + capture camera), and the same function against the hal dummies.
-//! The simulated cell runs the same `carina_hal::sequence` code in `carina scripted` (see the
-//! root package's tests/cli_scripted.rs).
+//! A sequence written only against the hal traits — capture, reach-in, a straight 2 mm/s line
+//! with the cautery on, retract home, each motion through `carina_hal::sequence::run_motion`
+//! as the workflow's Reach-in / Resect / Retract stages run it — end to end against the UR
+//! backend (fake controller + capture camera), and the same function against the hal dummies.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
 use carina_core::{JointLimits, Pose, RgbdFrame, Trajectory};
 use carina_hal::dummy::{DummyArm, DummyCamera, DummyCautery, ManualClock};
-use carina_hal::sequence::{CutPlan, Devices, run_scripted_cuts};
+use carina_hal::guard::capped;
+use carina_hal::sequence::run_motion;
 use carina_hal::{Arm, Cautery, Clock, HalError, RgbdCamera};
 use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_ur::WallClock;
 use carina_ur::camera::{CaptureCamera, write_capture};
-use carina_ur::cell::{capped, guard_arm};
+use carina_ur::cell::guard_arm;
 use carina_ur::config::CellConfig;
-use carina_ur::io::UrCautery;
+use carina_ur::digital_out::UrCautery;
 use common::*;
 use nalgebra::{Translation3, Vector3};
 use std::path::Path;
@@ -41,8 +41,8 @@ struct Outcome {
     cautery_on_during_cut: bool,
 }
 
-/// The sequence: the shared hal code (`carina_hal::sequence`), the same function the
-/// simulated cell runs in `carina scripted`.
+/// The sequence, on the hal traits only; any error switches the cautery off and stops the arm
+/// (`carina_hal::safety::guarded`) before it is returned.
 fn scripted_sequence(
     arm: &dyn Arm,
     cautery: &dyn Cautery,
@@ -50,28 +50,23 @@ fn scripted_sequence(
     clock: &dyn Clock,
     plan: &Plan,
 ) -> carina_hal::Result<Outcome> {
-    let cut = CutPlan {
-        reach_in: plan.reach.clone(),
-        cut: plan.cut.clone(),
-        retract: plan.home.clone(),
-        power_w: plan.power_w,
-    };
-    let dev = Devices {
-        arm,
-        cautery,
-        camera,
-        clock,
-    };
-    let mut reports = run_scripted_cuts(dev, &[cut], Duration::from_secs(5), |_, _| Ok(()))?;
-    let r = reports
-        .pop()
-        .ok_or_else(|| HalError::Backend("no cycle ran".into()))?;
-    Ok(Outcome {
-        valid_depth_px: r.frame.valid_depth_count(),
-        q_after_reach: r.q_cut_start_rad,
-        q_after_cut: r.q_cut_end_rad,
-        q_after_home: r.q_home_rad,
-        cautery_on_during_cut: (r.energized_s - plan.cut.duration_s()).abs() < 0.1,
+    let margin = Duration::from_secs(5);
+    carina_hal::safety::guarded(cautery, &[arm], || {
+        let frame = camera.capture()?;
+        let q_after_reach = run_motion(arm, clock, &plan.reach, margin)?;
+        cautery.set_power_w(plan.power_w)?;
+        let t_on = clock.now();
+        let q_after_cut = run_motion(arm, clock, &plan.cut, margin)?;
+        cautery.set_power_w(0.0)?;
+        let energized_s = (clock.now() - t_on).as_secs_f64();
+        let q_after_home = run_motion(arm, clock, &plan.home, margin)?;
+        Ok(Outcome {
+            valid_depth_px: frame.valid_depth_count(),
+            q_after_reach,
+            q_after_cut,
+            q_after_home,
+            cautery_on_during_cut: (energized_s - plan.cut.duration_s()).abs() < 0.1,
+        })
     })
 }
 
@@ -206,7 +201,7 @@ fn a_cut_faster_than_the_cut_speed_cap_is_refused_before_anything_moves() {
 #[test]
 fn the_same_sequence_runs_on_the_hal_dummies() {
     let clock = Arc::new(ManualClock::new());
-    let limits = capped(carina_ur::cell::ur10e_limits(), 0.08);
+    let limits = capped(ur10e_limits(), 0.08);
     let arm = DummyArm::new("ur10e", limits.clone(), HOME.to_vec(), clock.clone()).unwrap();
     let cautery = DummyCautery::new(50.0);
     let camera = DummyCamera::new(synthetic_capture(), clock.clone());

@@ -22,6 +22,14 @@ pub enum WorkflowError {
     /// Fitting or planning failed.
     #[error(transparent)]
     Planner(#[from] carina_planner::PlannerError),
+    /// A run's output file could not be written.
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 /// Result of a workflow stage.

@@ -18,11 +18,13 @@ pub mod error;
 pub mod observer;
 pub mod procedure;
 pub mod record;
+pub mod report;
 pub mod state;
 
 pub use config::ProcedureConfig;
 pub use error::{Result, WorkflowError};
-pub use observer::{NoObserver, Observer, Progress};
+pub use observer::{CaptureWriter, NoObserver, Observer, Observers, Progress};
 pub use procedure::{Devices, Perception, run};
 pub use record::{CycleRecord, Report};
+pub use report::{CycleTruth, IouSummary, WorkflowSummary, write_cycles_csv, write_json};
 pub use state::{Ended, Stage};

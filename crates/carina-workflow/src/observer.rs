@@ -3,7 +3,9 @@
 
 use crate::record::CycleRecord;
 use crate::state::Stage;
+use carina_core::io::capture::{CapturePaths, write_capture};
 use carina_core::{LabeledBox, RgbdFrame};
+use std::path::PathBuf;
 use carina_perception::Segmentation;
 use carina_planner::PlannedPath;
 use carina_surface::FittedSurface;
@@ -34,6 +36,95 @@ pub trait Observer {
 pub struct NoObserver;
 
 impl Observer for NoObserver {}
+
+/// Several observers seen as one: every event goes to each of them, in list order. A run
+/// composes what it needs (progress, capture writer, ground-truth checks, a recorder, a web
+/// console) by listing them, with no forwarding code of its own.
+#[derive(Default)]
+pub struct Observers<'o>(pub Vec<&'o mut dyn Observer>);
+
+impl<'o> Observers<'o> {
+    /// An empty list.
+    pub fn new() -> Self {
+        Self(Vec::new())
+    }
+
+    /// Appends `observer`.
+    pub fn with(mut self, observer: &'o mut dyn Observer) -> Self {
+        self.0.push(observer);
+        self
+    }
+}
+
+impl Observer for Observers<'_> {
+    fn stage(&mut self, cycle: u32, stage: Stage) {
+        self.0.iter_mut().for_each(|o| o.stage(cycle, stage));
+    }
+    fn captured(&mut self, cycle: u32, image: u32, frame: &RgbdFrame) {
+        self.0
+            .iter_mut()
+            .for_each(|o| o.captured(cycle, image, frame));
+    }
+    fn segmented(&mut self, cycle: u32, boxes: &[LabeledBox], segmentation: &Segmentation) {
+        self.0
+            .iter_mut()
+            .for_each(|o| o.segmented(cycle, boxes, segmentation));
+    }
+    fn planned(
+        &mut self,
+        cycle: u32,
+        surface: &FittedSurface,
+        path: &PlannedPath,
+        predicted_next: Option<&PlannedPath>,
+    ) {
+        self.0
+            .iter_mut()
+            .for_each(|o| o.planned(cycle, surface, path, predicted_next));
+    }
+    fn cycle_done(&mut self, record: &CycleRecord) {
+        self.0.iter_mut().for_each(|o| o.cycle_done(record));
+    }
+}
+
+/// Keeps every snapshot the workflow took as `cycle_<c>_<i>.*` in a folder (colour and depth
+/// PNG, organized PCD + PLY, intrinsics and pose JSON), so nothing a decision was based on is
+/// lost. The first write error is kept in [`CaptureWriter::error`]; later captures are still
+/// attempted.
+#[derive(Debug)]
+pub struct CaptureWriter {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Print one line per saved capture on standard error.
+    pub verbose: bool,
+    /// The first write error, if any.
+    pub error: Option<String>,
+}
+
+impl CaptureWriter {
+    /// Writes into `dir` (which must exist).
+    pub fn new(dir: impl Into<PathBuf>, verbose: bool) -> Self {
+        Self {
+            dir: dir.into(),
+            verbose,
+            error: None,
+        }
+    }
+}
+
+impl Observer for CaptureWriter {
+    fn captured(&mut self, cycle: u32, image: u32, frame: &RgbdFrame) {
+        let paths = CapturePaths::new(&self.dir, format!("cycle_{cycle}_{image}"));
+        match write_capture(&paths, frame, None) {
+            Ok(()) if self.verbose => {
+                eprintln!("      capture saved: {}", paths.color_png().display());
+            }
+            Ok(()) => {}
+            Err(e) => {
+                self.error.get_or_insert(format!("writing a capture: {e}"));
+            }
+        }
+    }
+}
 
 /// Prints one progress line per stage on standard error.
 #[derive(Debug, Default)]

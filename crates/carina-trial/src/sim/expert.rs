@@ -9,7 +9,7 @@
 //!   checks the path against the true trachea surface + offset and rejects (re-image) if any tool
 //!   position is more than [`PATH_TOLERANCE_M`] off.
 
-use crate::trial::truth::{LabeledCamera, heights_above_goal_m};
+use super::truth::{LabeledCamera, heights_above_goal_m};
 use carina_core::{DetectionClass, Frame};
 use carina_hal::{CutReview, Decision, SegmentationReview, Supervisor};
 use carina_perception::box_iou;

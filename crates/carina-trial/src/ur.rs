@@ -2,12 +2,7 @@
 //! the cautery, UR5 with the camera, captures from the camera's export folder), with a person
 //! at the terminal approving every segmentation and every cut.
 
-use crate::scripted::report::write_json;
-use crate::trial::output::{WorkflowSummary, write_cycles_csv};
-use crate::trial::{TrialOptions, load_perception};
-use anyhow::{Context, Result, bail};
-use carina_core::RgbdFrame;
-use carina_core::io::capture::{CapturePaths, write_capture};
+use crate::{PerceptionChoice, Result, TrialError, TrialOptions, TrialOutcome, create_out};
 use carina_core::scene::SupervisorPolicy;
 use carina_hal::{Arm, Cautery, TerminalSupervisor};
 use carina_kinematics::Arm as KinArm;
@@ -15,7 +10,10 @@ use carina_planner::CellModel;
 use carina_ur::WallClock;
 use carina_ur::cell::UrCell;
 use carina_ur::config::CellConfig;
-use carina_workflow::{Devices, Observer, Perception, ProcedureConfig, Progress, Stage};
+use carina_workflow::{
+    CaptureWriter, Devices, Observers, Perception, ProcedureConfig, Progress, WorkflowSummary,
+    write_cycles_csv, write_json,
+};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -35,47 +33,31 @@ struct UrSummary {
     wall_time_s: f64,
 }
 
-/// Keeps every capture the workflow saw (nothing lost) and prints progress.
-struct UrObserver {
-    out: PathBuf,
-    progress: Progress,
-    error: Option<String>,
-}
-
-impl Observer for UrObserver {
-    fn stage(&mut self, cycle: u32, stage: Stage) {
-        self.progress.stage(cycle, stage);
-    }
-    fn captured(&mut self, cycle: u32, image: u32, frame: &RgbdFrame) {
-        let paths = CapturePaths::new(&self.out, format!("cycle_{cycle}_{image}"));
-        match write_capture(&paths, frame, None) {
-            Ok(()) => eprintln!("      capture saved: {}", paths.color_png().display()),
-            Err(e) => {
-                self.error.get_or_insert(format!("writing a capture: {e}"));
-            }
-        }
-    }
-    fn cycle_done(&mut self, record: &carina_workflow::CycleRecord) {
-        self.progress.cycle_done(record);
-    }
-}
-
 /// Runs the trial on the cell of `config`.
-pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
+pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let wall = std::time::Instant::now();
     let cfg = CellConfig::load(config)?;
     let Some(proc) = cfg.procedure.clone() else {
-        bail!(
-            "{}: no [procedure] section (field `procedure`): the trial needs the tissue pose, the URDFs and the planner settings; see crates/carina-ur/examples/cell.example.toml",
+        return Err(TrialError::Refused(format!(
+            "{}: no [procedure] section (field `procedure`): the trial needs the tissue pose and the URDFs; see crates/carina-ur/examples/cell.example.toml",
             config.display()
-        );
+        )));
     };
     if opts.supervisor == Some(SupervisorPolicy::Auto) {
-        bail!(
-            "--supervisor auto is refused on the UR backend: real hardware needs a person to approve every segmentation and cut"
-        );
+        return Err(TrialError::Refused(
+            "--supervisor auto is refused on the UR backend: real hardware needs a person to approve every segmentation and cut".into(),
+        ));
     }
-    let mut planner = proc.planner.clone();
+    let model_file = match &opts.perception {
+        PerceptionChoice::Model => None,
+        PerceptionChoice::ModelFile(m) => Some(m.as_path()),
+        PerceptionChoice::Truth => {
+            return Err(TrialError::Refused(
+                "--perception truth is sim only: the real cell has no ground-truth labels".into(),
+            ));
+        }
+    };
+    let mut planner = cfg.planner.clone();
     if let Some(c) = opts.cuts {
         planner.cuts = c;
         planner.validate(&config.display().to_string())?;
@@ -84,21 +66,24 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("sim_results").join("trial_ur"));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let (perception, model_path) = load_perception(opts.model.as_deref())?;
-    let mut arm = KinArm::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))
-        .with_context(|| format!("loading {}", proc.ur10e_urdf.display()))?;
+    create_out(&out)?;
+    let (perception, model_path) = crate::load_perception(model_file)?;
+    let mut arm = KinArm::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))?;
     // Plan within the cell's joint-speed cap, so the host guards accept every motion.
     let capped =
-        carina_ur::cell::capped(arm.limits().clone(), cfg.safety.max_joint_speed_rad_per_s);
+        carina_hal::guard::capped(arm.limits().clone(), cfg.safety.max_joint_speed_rad_per_s);
     let v: [f64; 6] = capped
         .max_velocity_rad_per_s
         .as_slice()
         .try_into()
-        .context("the UR10e URDF does not have 6 joints")?;
+        .map_err(|_| {
+            TrialError::Refused(format!(
+                "{}: the UR10e URDF does not have 6 joints",
+                proc.ur10e_urdf.display()
+            ))
+        })?;
     arm.set_velocity_limits(v)?;
-    let ur5 = KinArm::ur5_from_urdf(&proc.ur5_urdf, None)
-        .with_context(|| format!("loading {}", proc.ur5_urdf.display()))?;
+    let ur5 = KinArm::ur5_from_urdf(&proc.ur5_urdf, None)?;
 
     eprintln!("[1/3] connecting to the UR10e and the UR5 ...");
     let cell = UrCell::connect(&cfg, Arc::new(arm.clone()), Arc::new(ur5))?;
@@ -110,9 +95,9 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     if off > HOME_TOLERANCE_RAD {
-        bail!(
+        return Err(TrialError::Refused(format!(
             "the UR10e is {off:.3} rad from robots.ur10e.home_q_rad; move it home (pendant) before the trial"
-        );
+        )));
     }
     cell.cautery.set_power_w(0.0)?;
 
@@ -122,10 +107,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         world_from_trachea: proc.tissue_pose.to_pose(),
         home_q_rad: home,
     };
-    let mut pcfg = ProcedureConfig::new(planner.clone(), proc.supervisor);
-    pcfg.power_w = cfg.cautery.power_w;
-    pcfg.speed_m_per_s = proc.speed_m_per_s;
-    pcfg.tension_per_cut_m = proc.tension_per_cut_m;
+    let mut pcfg = ProcedureConfig::from_sections(&planner, &cfg.supervisor, &cfg.cautery);
     pcfg.grip_x_m = proc.grip_x_m;
     let supervisor = TerminalSupervisor::stdio();
     let clock = WallClock::new();
@@ -137,11 +119,10 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         clock: &clock,
         supervisor: &supervisor,
     };
-    let mut observer = UrObserver {
-        out: out.clone(),
-        progress: Progress { cuts: planner.cuts },
-        error: None,
-    };
+    let mut progress = Progress { cuts: planner.cuts };
+    // Nothing a decision was based on is lost: every capture is kept.
+    let mut captures = CaptureWriter::new(&out, true);
+    let mut observers = Observers::new().with(&mut progress).with(&mut captures);
     eprintln!(
         "[2/3] running the workflow: {} cuts; every segmentation and cut is asked on this terminal ...",
         planner.cuts
@@ -154,8 +135,9 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         },
         &model,
         &pcfg,
-        &mut observer,
+        &mut observers,
     )?;
+    drop(observers);
     // Whatever happened, leave the cautery off and the arm still.
     let _ = carina_hal::safety::stop_all(&*cell.cautery, &[&cell.ur10e as &dyn Arm]);
 
@@ -171,10 +153,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
     };
     write_json(&out.join("summary.json"), &summary)?;
     write_cycles_csv(&out.join("cycles.csv"), &report, &[])?;
-    if let Some(e) = observer.error {
-        bail!("{e} (results in {})", out.display());
-    }
-    println!(
+    let headline = format!(
         "ur: {:?}; {} cuts, {} snapshots, {} supervisor interventions, {:.0} s",
         report.ended,
         report.cycles.len(),
@@ -182,13 +161,11 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<()> {
         report.interventions(),
         summary.wall_time_s
     );
-    println!("results in {}", out.display());
-    if !report.ended.is_complete() {
-        bail!(
-            "the trial did not complete: {:?} (partial results in {})",
-            report.ended,
-            out.display()
-        );
-    }
-    Ok(())
+    Ok(TrialOutcome {
+        headline,
+        out,
+        completed: report.ended.is_complete(),
+        ended: report.ended,
+        observer_error: captures.error,
+    })
 }

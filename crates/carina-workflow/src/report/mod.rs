@@ -1,11 +1,14 @@
-//! What a trial writes: `summary.json` and `cycles.csv` (units in the names, millimetres at
-//! this edge only), and the captures.
+//! What every run writes, on either backend: the workflow's part of `summary.json`
+//! ([`WorkflowSummary`]) and `cycles.csv` ([`write_cycles_csv`]), units in the names and
+//! millimetres at this edge only. The ground-truth columns ([`CycleTruth`]) are filled where a
+//! backend knows the truth (the simulated cell) and left empty elsewhere, so both backends write
+//! one format.
 
-use anyhow::{Context, Result};
-use carina_workflow::{CycleRecord, Ended, Report, Stage};
+use crate::record::{CycleRecord, Report};
+use crate::state::{Ended, Stage};
+use crate::{Result, WorkflowError};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 /// Ground-truth measurements of one cycle (simulation only).
@@ -137,10 +140,35 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or(String::new(), |v| format!("{v:.digits$}"))
 }
 
-/// Writes `cycles.csv`: one row per completed cycle (and the unfinished one, marked).
+/// Writes `value` as pretty JSON (with a final newline).
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| WorkflowError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(path, text + "\n").map_err(|e| io_error(path, &e))
+}
+
+fn io_error(path: &Path, e: &std::io::Error) -> WorkflowError {
+    WorkflowError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes `cycles.csv`: one row per completed cycle (and the unfinished one, marked); the
+/// ground-truth columns come from `truths` (indexed by cycle; empty where there is none).
 pub fn write_cycles_csv(path: &Path, report: &Report, truths: &[CycleTruth]) -> Result<()> {
-    let mut f =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut text = String::new();
+    cycles_csv(&mut text, report, truths).map_err(|e| WorkflowError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(path, text).map_err(|e| io_error(path, &e))
+}
+
+fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fmt::Result {
+    use std::fmt::Write;
     writeln!(
         f,
         "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm"

@@ -1,0 +1,109 @@
+//! `carina-trial`: one resection trial, end to end, as a library.
+//!
+//! * [`sim`] — the digital twin: a scene → the rapier cell ([`carina_sim`]) → the workflow
+//!   ([`carina_workflow::run`]) → the ground-truth observer and the simulated expert → the
+//!   report (`summary.json`, `cycles.csv`, captures). Perception is the shipped ONNX model or,
+//!   with [`PerceptionChoice::Truth`], the sim's own labels (the open-loop variant that used to
+//!   be `carina scripted`).
+//! * [`ur`] — the same workflow on the real cell of a `cell.toml` (UR10e + UR5 over
+//!   RTDE/URScript, captures from the camera's export folder), a person approving every
+//!   segmentation and cut.
+//!
+//! Both runners compose their observers as a list ([`carina_workflow::Observers`]), so a
+//! recorder or a web console joins a run by being added to it, and both write the workflow's
+//! one report format ([`carina_workflow::report`]). The binary only parses arguments and
+//! prints.
+
+pub mod error;
+pub mod sim;
+pub mod ur;
+
+pub use error::{Result, TrialError};
+
+use carina_core::scene::SupervisorPolicy;
+use carina_perception::DEFAULT_MODEL;
+use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
+use std::path::{Path, PathBuf};
+
+/// Which perception the workflow runs on.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum PerceptionChoice {
+    /// The ONNX model: the given file, else the shipped `models/` one.
+    #[default]
+    Model,
+    /// This ONNX model file.
+    ModelFile(PathBuf),
+    /// The simulated cell's ground-truth labels (sim only): boxes and masks from the label
+    /// image of each capture, so the run tests everything but perception.
+    Truth,
+}
+
+/// Options shared by both backends.
+#[derive(Debug, Clone, Default)]
+pub struct TrialOptions {
+    /// Output folder.
+    pub out: Option<PathBuf>,
+    /// Number of cuts overriding the scene's / cell's.
+    pub cuts: Option<u32>,
+    /// Supervisor policy overriding the scene's.
+    pub supervisor: Option<SupervisorPolicy>,
+    /// Write every capture (always on for the UR backend).
+    pub captures: bool,
+    /// The perception.
+    pub perception: PerceptionChoice,
+}
+
+/// The workspace root this crate was built from (for the shipped model and the project venv).
+fn build_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Loads the perception model and ONNX Runtime. The model is `model`, else the shipped one
+/// under the current folder, else under the build's workspace; the runtime is found by
+/// `find_onnxruntime` from the current folder, then from the build's workspace.
+pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)> {
+    let model_path = match model {
+        Some(m) => m.to_path_buf(),
+        None => {
+            let here = PathBuf::from(DEFAULT_MODEL);
+            if here.is_file() {
+                here
+            } else {
+                build_root().join(DEFAULT_MODEL)
+            }
+        }
+    };
+    let cwd = std::env::current_dir().map_err(|source| TrialError::Io {
+        path: ".".into(),
+        source,
+    })?;
+    let dylib = match find_onnxruntime(&cwd) {
+        Ok(p) => p,
+        Err(first) => find_onnxruntime(&build_root()).map_err(|_| first)?,
+    };
+    let perception = OnnxPerception::load(&model_path, &dylib)?;
+    Ok((perception, model_path))
+}
+
+/// Creates the output folder.
+fn create_out(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).map_err(|source| TrialError::Io {
+        path: out.to_path_buf(),
+        source,
+    })
+}
+
+/// How a run went, for the caller to print: the one-line result and whether it completed.
+#[derive(Debug, Clone)]
+pub struct TrialOutcome {
+    /// One line: how it ended and the headline metrics.
+    pub headline: String,
+    /// The output folder.
+    pub out: PathBuf,
+    /// Every cut made or the tumor came off.
+    pub completed: bool,
+    /// How it ended, when it did not complete.
+    pub ended: carina_workflow::Ended,
+    /// A write error of an observer (captures), reported after the results were written.
+    pub observer_error: Option<String>,
+}

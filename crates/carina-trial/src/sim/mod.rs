@@ -1,0 +1,203 @@
+//! The digital twin's trial: a scene on the simulated cell. The workflow (perception, surface
+//! fit, planner, supervisor) drives the rapier cell, and every cycle is scored against the
+//! ground truth the workflow never sees.
+
+pub mod expert;
+pub mod observer;
+pub mod perception;
+pub mod truth;
+
+use crate::{PerceptionChoice, Result, TrialOptions, TrialOutcome, create_out};
+use carina_core::scene::{Scene, SupervisorPolicy};
+use carina_hal::{Supervisor, TerminalSupervisor};
+use carina_planner::CellModel;
+use carina_sim::SimBackend;
+use carina_sim::cell::ArmId;
+use carina_tissue::{CutGoal, OutcomeSummary};
+use carina_workflow::{
+    CaptureWriter, Devices, IouSummary, Observers, Perception, ProcedureConfig, Progress,
+    WorkflowSummary, write_cycles_csv, write_json,
+};
+use expert::SimExpert;
+use nalgebra::Point3;
+use observer::TruthObserver;
+use perception::TruthPerception;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use truth::LabeledCamera;
+
+/// The sim run's `summary.json`.
+#[derive(Debug, Serialize)]
+struct SimSummary {
+    scene: String,
+    scene_file: String,
+    seed: u64,
+    backend: &'static str,
+    supervisor: &'static str,
+    perception_model: String,
+    cuts_planned: u32,
+    workflow: WorkflowSummary,
+    detection_iou: IouSummary,
+    max_path_error_mm: Option<f64>,
+    outcome: OutcomeSummary,
+    expert_log: Vec<String>,
+    sim_time_s: f64,
+    wall_time_s: f64,
+    events: Vec<String>,
+}
+
+/// What `summary.json` names the perception of a run.
+const TRUTH_PERCEPTION: &str = "ground truth (the simulated camera's labels)";
+
+/// Loads the scene of `scene_path`, runs the trial and writes `summary.json`, `cycles.csv` (and
+/// the captures) into the output folder (default `sim_results/trial_<scene>`).
+pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
+    let wall = Instant::now();
+    let mut scene = Scene::load(scene_path)?;
+    if let Some(c) = opts.cuts {
+        scene.planner.cuts = c;
+        scene.validate()?;
+    }
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sim_results").join(format!("trial_{}", scene.name)));
+    create_out(&out)?;
+    let model = match &opts.perception {
+        PerceptionChoice::Truth => None,
+        PerceptionChoice::Model => Some(crate::load_perception(None)?),
+        PerceptionChoice::ModelFile(m) => Some(crate::load_perception(Some(m))?),
+    };
+    let model_name = model
+        .as_ref()
+        .map_or(TRUTH_PERCEPTION.to_string(), |(_, p)| p.display().to_string());
+    eprintln!(
+        "[1/3] building the simulated cell for {} (perception: {model_name}) ...",
+        scene.name,
+    );
+    let backend = SimBackend::from_scene(&scene)?;
+    let camera = LabeledCamera::new(backend.camera.clone());
+    let calib = backend.calibration();
+    let arm = backend.with_cell(|c| c.kinematics(ArmId::Ur10e).clone());
+    let cell = CellModel {
+        arm: &arm,
+        world_from_base: calib.world_from_ur10e_base,
+        // Where the operator placed the tissue: the scene's pose, not the simulator's state.
+        world_from_trachea: scene.tissue.pose.to_pose(),
+        home_q_rad: scene.robots.ur10e.home_q_rad,
+    };
+    let mut cfg =
+        ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
+    // Where the jaws were clamped: a cell fact, like the tissue pose.
+    let g = carina_sim::cell::GRIP_POINT_IN_GRIPPER_BASE;
+    let grip_in_world =
+        backend.with_cell(|c| c.world_from_gripper_base()) * Point3::new(g[0], g[1], g[2]);
+    cfg.grip_x_m = Some((cell.world_from_trachea.inverse() * grip_in_world).x);
+    let expert = SimExpert::new(&backend, &camera, scene.planner.offset_m);
+    let terminal = TerminalSupervisor::stdio();
+    let policy = opts.supervisor.unwrap_or(scene.supervisor.policy);
+    let (supervisor, supervisor_name): (&dyn Supervisor, _) = match policy {
+        SupervisorPolicy::Auto => (&expert, "simulated expert (ground truth)"),
+        SupervisorPolicy::Interactive => (&terminal, "interactive (terminal)"),
+    };
+    let dev = Devices {
+        arm: &backend.ur10e,
+        camera: &camera,
+        cautery: &backend.cautery,
+        gripper: &backend.gripper,
+        clock: &backend.clock,
+        supervisor,
+    };
+    let goal = CutGoal {
+        offset_m: scene.planner.offset_m,
+    };
+    let mut progress = Progress {
+        cuts: scene.planner.cuts,
+    };
+    let mut captures = CaptureWriter::new(&out, false);
+    let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea);
+    let mut observers = Observers::new().with(&mut progress);
+    if opts.captures {
+        observers = observers.with(&mut captures);
+    }
+    let mut observers = observers.with(&mut truth);
+    eprintln!(
+        "[2/3] running the workflow: {} cuts, supervisor {supervisor_name} ...",
+        scene.planner.cuts
+    );
+    let truth_perception = TruthPerception::new(&camera);
+    let perception = match &model {
+        Some((m, _)) => Perception {
+            detector: m,
+            segmenter: m,
+        },
+        None => Perception {
+            detector: &truth_perception,
+            segmenter: &truth_perception,
+        },
+    };
+    let report = carina_workflow::run(dev, perception, &cell, &cfg, &mut observers)?;
+    drop(observers);
+
+    eprintln!("[3/3] measuring the outcome ...");
+    let (outcome, sim_time_s, events) = backend.with_cell(|c| {
+        (
+            c.tissue().summary(&goal),
+            c.time_s(),
+            c.events()
+                .iter()
+                .map(|e| format!("{e:?}"))
+                .collect::<Vec<_>>(),
+        )
+    });
+    let truths = truth.truths;
+    let summary = SimSummary {
+        scene: scene.name.clone(),
+        scene_file: scene_path.display().to_string(),
+        seed: scene.seed,
+        backend: "sim",
+        supervisor: supervisor_name,
+        perception_model: model_name,
+        cuts_planned: scene.planner.cuts,
+        workflow: WorkflowSummary::of(&report),
+        detection_iou: IouSummary::of(&truths),
+        max_path_error_mm: truths
+            .iter()
+            .filter_map(|t| t.max_path_error_mm)
+            .reduce(f64::max),
+        outcome,
+        expert_log: expert.log.lock().unwrap_or_else(|p| p.into_inner()).clone(),
+        sim_time_s,
+        wall_time_s: wall.elapsed().as_secs_f64(),
+        events,
+    };
+    write_json(&out.join("summary.json"), &summary)?;
+    write_cycles_csv(&out.join("cycles.csv"), &report, &truths)?;
+    let o = &summary.outcome;
+    let iou = &summary.detection_iou;
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
+    let headline = format!(
+        "{}: {:?}; {} cuts, tumor removed {:.1} %, healthy removed {:.1} mm³, perforated {}, lumen reopened {:.1} %, cut-surface RMSE {} mm; IoU trachea {} tumor {}; {} supervisor interventions; {:.0} s simulated in {:.1} s",
+        scene.name,
+        report.ended,
+        report.cycles.len(),
+        o.tumor_volume_removed_pct,
+        o.healthy_volume_removed_mm3,
+        o.perforated,
+        o.lumen_reopening_pct,
+        f(o.cut_surface_rmse_mm),
+        f(iou.trachea_mask_iou_mean),
+        f(iou.tumor_mask_iou_mean),
+        report.interventions(),
+        sim_time_s,
+        summary.wall_time_s
+    );
+    Ok(TrialOutcome {
+        headline,
+        out,
+        completed: report.ended.is_complete(),
+        ended: report.ended,
+        observer_error: captures.error,
+    })
+}
