@@ -92,6 +92,7 @@ fn options(common: &CommonArgs, perception: PerceptionChoice) -> TrialOptions {
         }),
         captures: common.captures,
         perception,
+        quiet: false,
     }
 }
 

@@ -51,6 +51,8 @@ pub struct TrialOptions {
     pub captures: bool,
     /// The perception.
     pub perception: PerceptionChoice,
+    /// Print nothing while running (studies run many trials at once).
+    pub quiet: bool,
 }
 
 /// The workspace root this crate was built from (for the shipped model and the project venv).

@@ -28,23 +28,51 @@ use std::time::Instant;
 use truth::LabeledCamera;
 
 /// The sim run's `summary.json`.
-#[derive(Debug, Serialize)]
-struct SimSummary {
-    scene: String,
-    scene_file: String,
-    seed: u64,
-    backend: &'static str,
-    supervisor: &'static str,
-    perception_model: String,
-    cuts_planned: u32,
-    workflow: WorkflowSummary,
-    detection_iou: IouSummary,
-    max_path_error_mm: Option<f64>,
-    outcome: OutcomeSummary,
-    expert_log: Vec<String>,
-    sim_time_s: f64,
-    wall_time_s: f64,
-    events: Vec<String>,
+#[derive(Debug, Clone, Serialize)]
+pub struct SimSummary {
+    /// Scene name.
+    pub scene: String,
+    /// The scene file (or how the scene was made).
+    pub scene_file: String,
+    /// The scene's master seed.
+    pub seed: u64,
+    /// `sim`.
+    pub backend: &'static str,
+    /// Who supervised.
+    pub supervisor: &'static str,
+    /// The perception model file, or the ground truth.
+    pub perception_model: String,
+    /// Cuts the planner was asked for.
+    pub cuts_planned: u32,
+    /// The workflow's part, the same on every backend.
+    pub workflow: WorkflowSummary,
+    /// Mean IoUs against the labels.
+    pub detection_iou: IouSummary,
+    /// Worst tip distance from the planned path while energized (mm).
+    pub max_path_error_mm: Option<f64>,
+    /// The paper's outcome metrics on the voxel ground truth.
+    pub outcome: OutcomeSummary,
+    /// The simulated expert's interventions.
+    pub expert_log: Vec<String>,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall-clock time (s).
+    pub wall_time_s: f64,
+    /// Faults and safety events of the cell.
+    pub events: Vec<String>,
+}
+
+/// One finished sim trial, as a study aggregates it.
+#[derive(Debug, Clone)]
+pub struct SimTrial {
+    /// What `summary.json` holds.
+    pub summary: SimSummary,
+    /// The workflow's record.
+    pub report: carina_workflow::Report,
+    /// The ground-truth checks per cycle.
+    pub truths: Vec<carina_workflow::CycleTruth>,
+    /// The first capture-write error, if any.
+    pub observer_error: Option<String>,
 }
 
 /// What `summary.json` names the perception of a run.
@@ -53,17 +81,62 @@ const TRUTH_PERCEPTION: &str = "ground truth (the simulated camera's labels)";
 /// Loads the scene of `scene_path`, runs the trial and writes `summary.json`, `cycles.csv` (and
 /// the captures) into the output folder (default `sim_results/trial_<scene>`).
 pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
-    let wall = Instant::now();
-    let mut scene = Scene::load(scene_path)?;
-    if let Some(c) = opts.cuts {
-        scene.planner.cuts = c;
-        scene.validate()?;
-    }
+    let scene = Scene::load(scene_path)?;
     let out = opts
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("sim_results").join(format!("trial_{}", scene.name)));
+    let trial = run_scene(scene, &scene_path.display().to_string(), &out, opts)?;
+    let summary = &trial.summary;
+    let o = &summary.outcome;
+    let iou = &summary.detection_iou;
+    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
+    let headline = format!(
+        "{}: {:?}; {} cuts, tumor removed {:.1} %, healthy removed {:.1} mm³, perforated {}, lumen reopened {:.1} %, cut-surface RMSE {} mm; IoU trachea {} tumor {}; {} supervisor interventions; {:.0} s simulated in {:.1} s",
+        summary.scene,
+        trial.report.ended,
+        trial.report.cycles.len(),
+        o.tumor_volume_removed_pct,
+        o.healthy_volume_removed_mm3,
+        o.perforated,
+        o.lumen_reopening_pct,
+        f(o.cut_surface_rmse_mm),
+        f(iou.trachea_mask_iou_mean),
+        f(iou.tumor_mask_iou_mean),
+        trial.report.interventions(),
+        summary.sim_time_s,
+        summary.wall_time_s
+    );
+    Ok(TrialOutcome {
+        headline,
+        out,
+        completed: trial.report.ended.is_complete(),
+        ended: trial.report.ended,
+        observer_error: trial.observer_error,
+    })
+}
+
+/// Runs the trial of `scene` (its `opts.cuts` override applied) and writes `summary.json`,
+/// `cycles.csv` (and, with `opts.captures`, the captures) into `out`; `scene_file` says where the
+/// scene came from. With `opts.quiet` nothing is printed.
+pub fn run_scene(
+    mut scene: Scene,
+    scene_file: &str,
+    out: &Path,
+    opts: &TrialOptions,
+) -> Result<SimTrial> {
+    let wall = Instant::now();
+    if let Some(c) = opts.cuts {
+        scene.planner.cuts = c;
+        scene.validate()?;
+    }
+    let out = out.to_path_buf();
     create_out(&out)?;
+    let say = |line: String| {
+        if !opts.quiet {
+            eprintln!("{line}");
+        }
+    };
     let model = match &opts.perception {
         PerceptionChoice::Truth => None,
         PerceptionChoice::Model => Some(crate::load_perception(None)?),
@@ -72,10 +145,10 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let model_name = model
         .as_ref()
         .map_or(TRUTH_PERCEPTION.to_string(), |(_, p)| p.display().to_string());
-    eprintln!(
+    say(format!(
         "[1/3] building the simulated cell for {} (perception: {model_name}) ...",
         scene.name,
-    );
+    ));
     let backend = SimBackend::from_scene(&scene)?;
     let camera = LabeledCamera::new(backend.camera.clone());
     let calib = backend.calibration();
@@ -117,15 +190,19 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     };
     let mut captures = CaptureWriter::new(&out, false);
     let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea);
-    let mut observers = Observers::new().with(&mut progress);
+    truth.quiet = opts.quiet;
+    let mut observers = Observers::new();
+    if !opts.quiet {
+        observers = observers.with(&mut progress);
+    }
     if opts.captures {
         observers = observers.with(&mut captures);
     }
     let mut observers = observers.with(&mut truth);
-    eprintln!(
+    say(format!(
         "[2/3] running the workflow: {} cuts, supervisor {supervisor_name} ...",
         scene.planner.cuts
-    );
+    ));
     let truth_perception = TruthPerception::new(&camera);
     let perception = match &model {
         Some((m, _)) => Perception {
@@ -140,7 +217,7 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let report = carina_workflow::run(dev, perception, &cell, &cfg, &mut observers)?;
     drop(observers);
 
-    eprintln!("[3/3] measuring the outcome ...");
+    say("[3/3] measuring the outcome ...".into());
     let (outcome, sim_time_s, events) = backend.with_cell(|c| {
         (
             c.tissue().summary(&goal),
@@ -154,7 +231,7 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let truths = truth.truths;
     let summary = SimSummary {
         scene: scene.name.clone(),
-        scene_file: scene_path.display().to_string(),
+        scene_file: scene_file.to_string(),
         seed: scene.seed,
         backend: "sim",
         supervisor: supervisor_name,
@@ -174,30 +251,10 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     };
     write_json(&out.join("summary.json"), &summary)?;
     write_cycles_csv(&out.join("cycles.csv"), &report, &truths)?;
-    let o = &summary.outcome;
-    let iou = &summary.detection_iou;
-    let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
-    let headline = format!(
-        "{}: {:?}; {} cuts, tumor removed {:.1} %, healthy removed {:.1} mm³, perforated {}, lumen reopened {:.1} %, cut-surface RMSE {} mm; IoU trachea {} tumor {}; {} supervisor interventions; {:.0} s simulated in {:.1} s",
-        scene.name,
-        report.ended,
-        report.cycles.len(),
-        o.tumor_volume_removed_pct,
-        o.healthy_volume_removed_mm3,
-        o.perforated,
-        o.lumen_reopening_pct,
-        f(o.cut_surface_rmse_mm),
-        f(iou.trachea_mask_iou_mean),
-        f(iou.tumor_mask_iou_mean),
-        report.interventions(),
-        sim_time_s,
-        summary.wall_time_s
-    );
-    Ok(TrialOutcome {
-        headline,
-        out,
-        completed: report.ended.is_complete(),
-        ended: report.ended,
+    Ok(SimTrial {
+        summary,
+        report,
+        truths,
         observer_error: captures.error,
     })
 }

@@ -34,6 +34,8 @@ pub struct TruthObserver<'a> {
     path_in_world: Vec<Point3<f64>>,
     /// One entry per cycle seen.
     pub truths: Vec<CycleTruth>,
+    /// Print nothing (the removal so far is printed after each cycle otherwise).
+    pub quiet: bool,
 }
 
 impl<'a> TruthObserver<'a> {
@@ -52,6 +54,7 @@ impl<'a> TruthObserver<'a> {
             world_from_trachea,
             path_in_world: Vec::new(),
             truths: Vec::new(),
+            quiet: false,
         }
     }
 
@@ -141,7 +144,9 @@ impl Observer for TruthObserver<'_> {
             .backend
             .with_cell(|c| c.tissue().summary(&goal).tumor_volume_removed_pct);
         self.truth(record.cycle).tumor_volume_removed_pct = Some(removed);
-        eprintln!("      tumor removed so far {removed:.1} % (ground truth)");
+        if !self.quiet {
+            eprintln!("      tumor removed so far {removed:.1} % (ground truth)");
+        }
     }
 }
 
