@@ -69,3 +69,16 @@ oracle: $(STAMP)
 
 bench: $(STAMP)
 	$(CARGO) bench --workspace
+
+# Long fuzz run of every reader of outside data (crates/carina-fuzz; see fuzz/README.md):
+# FUZZ_SECONDS per target (default 600), one test thread, nice 19, seed FUZZ_SEED (default 1;
+# give another to explore elsewhere: the seed is printed and logged, so any run can be
+# repeated); figures are appended to fuzz/stats.log, failing inputs saved in fuzz/crashes/.
+# `make test` runs the brief pass (CARINA_FUZZ_SECONDS, default 5 s per target).
+FUZZ_SECONDS ?= 600
+FUZZ_SEED ?= 1
+.PHONY: fuzz
+fuzz:
+	CARINA_FUZZ_SECONDS=$(FUZZ_SECONDS) CARINA_FUZZ_SEED=$(FUZZ_SEED) \
+	  CARINA_FUZZ_STATS=$(CURDIR)/fuzz/stats.log \
+	  nice -n 19 $(CARGO) test --release -q -p carina-fuzz --test fuzz -- --test-threads=1 --nocapture

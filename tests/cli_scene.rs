@@ -88,6 +88,151 @@ fn bad_scenes_fail_naming_file_and_field() {
     }
 }
 
+/// A URDF of `depth` nested elements (issue #20: 100 000 used to overflow the stack).
+fn deep_urdf(depth: usize) -> String {
+    format!(
+        "<?xml version=\"1.0\"?>\n<robot name=\"deep\">\n<link name=\"base_link\">{}{}</link>\n</robot>\n",
+        "<visual>".repeat(depth),
+        "</visual>".repeat(depth)
+    )
+}
+
+/// A "billion laughs" URDF (nine levels of ten-fold entity expansion).
+fn entity_bomb_urdf() -> String {
+    let mut s =
+        String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n  <!ENTITY e0 \"lol\">\n");
+    for i in 1..10 {
+        let refs = format!("&e{};", i - 1).repeat(10);
+        s.push_str(&format!("  <!ENTITY e{i} \"{refs}\">\n"));
+    }
+    s.push_str("]>\n<robot name=\"&e9;\"><link name=\"base_link\"/></robot>\n");
+    s
+}
+
+/// A model_1 variant whose UR5 URDF is `urdf` (written to a temporary folder).
+fn scene_with_ur5_urdf(tag: &str, urdf: &str) -> (tempfile::TempDir, tempfile::TempPath) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join(format!("{tag}.urdf"));
+    std::fs::write(&file, urdf).unwrap();
+    let scene = variant(tag, "../urdf/ur5.urdf", file.to_str().unwrap());
+    (dir, scene)
+}
+
+/// Runs carina under `/usr/bin/time` when it exists; returns the output and the peak RSS (kB).
+fn carina_measured(args: &[&str]) -> (std::process::Output, Option<u64>) {
+    let time = Path::new("/usr/bin/time");
+    if !time.is_file() {
+        return (carina(args), None);
+    }
+    let o = std::process::Command::new(time)
+        .arg("-f")
+        .arg("MAXRSS_KB=%M")
+        .arg(env!("CARGO_BIN_EXE_carina"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let rss = String::from_utf8_lossy(&o.stderr).lines().find_map(|l| {
+        l.strip_prefix("MAXRSS_KB=")
+            .and_then(|v| v.trim().parse().ok())
+    });
+    (o, rss)
+}
+
+fn assert_clean_failure(o: &std::process::Output, t: &str) {
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), None, "killed by a signal: {t}");
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(!t.contains("panicked") && !t.contains("overflow"), "{t}");
+}
+
+#[test]
+fn hostile_urdfs_fail_scene_check_naming_the_file_field_and_limit() {
+    for (tag, urdf, limit) in [
+        ("deep", deep_urdf(100_000), "MAX_URDF_DEPTH"),
+        ("bomb", entity_bomb_urdf(), "<!ENTITY"),
+    ] {
+        let (_dir, scene) = scene_with_ur5_urdf(tag, &urdf);
+        let p = scene.to_str().unwrap();
+        let start = std::time::Instant::now();
+        let (o, rss_kb) = carina_measured(&["scene", "check", p]);
+        let wall = start.elapsed();
+        let t = text(&o);
+        assert_clean_failure(&o, &t);
+        let scene_name = scene.file_name().unwrap().to_str().unwrap();
+        assert!(
+            t.contains(scene_name)
+                && t.contains("robots.ur5.urdf")
+                && t.contains(&format!("{tag}.urdf"))
+                && t.contains(limit),
+            "{tag}: {t}"
+        );
+        // Generous on wall time (a debug binary on a shared machine); the library-level bound
+        // (< 1 s CPU, < 50 MB heap) is measured in crates/carina-fuzz/tests/bounds.rs.
+        assert!(wall.as_secs_f64() < 10.0, "{tag}: {wall:?}");
+        if let Some(kb) = rss_kb {
+            assert!(kb < 50 * 1024, "{tag}: peak RSS {kb} kB");
+        }
+    }
+}
+
+#[test]
+fn a_trial_on_a_hostile_urdf_scene_ends_with_a_clear_error() {
+    let (_dir, scene) = scene_with_ur5_urdf("deep_trial", &deep_urdf(100_000));
+    let out = tempfile::tempdir().unwrap();
+    let o = carina(&[
+        "trial",
+        scene.to_str().unwrap(),
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert_clean_failure(&o, &t);
+    assert!(
+        t.contains("deep_trial.urdf") && t.contains("MAX_URDF_DEPTH"),
+        "the trial must fail on the URDF (is ONNX Runtime installed? `make venv`): {t}"
+    );
+}
+
+#[test]
+fn scene_check_loads_the_arms_and_the_model_as_a_trial_does() {
+    // Home joints outside the URDF limits: only visible once the URDF is loaded.
+    let path = variant("home", "home_q_rad = [-0.605780,", "home_q_rad = [-7.0,");
+    let o = carina(&["scene", "check", path.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("robots.ur10e.home_q_rad[0]") && t.contains("limits"),
+        "{t}"
+    );
+    // A URDF that parses but lacks the UR chain the cell needs.
+    let path = variant("chain", "../urdf/ur5.urdf", "../urdf/gripper.urdf");
+    let o = carina(&["scene", "check", path.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("robots.ur5.urdf") && t.contains("gripper.urdf"),
+        "{t}"
+    );
+    // The perception model file is checked before ONNX Runtime would see it.
+    let junk = tempfile::Builder::new().suffix(".onnx").tempfile().unwrap();
+    std::fs::write(junk.path(), b"\x0a\xff\xff\xff\x0f not a model").unwrap();
+    let o = carina(&[
+        "scene",
+        "check",
+        "scenes/model_1.toml",
+        "--model",
+        junk.path().to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("perception model")
+            && t.contains(junk.path().file_name().unwrap().to_str().unwrap()),
+        "{t}"
+    );
+}
+
 #[test]
 fn missing_scene_file_is_named() {
     let o = carina(&["scene", "check", "scenes/does_not_exist.toml"]);

@@ -29,7 +29,10 @@ fn scripted_is_the_workflow_on_ground_truth_perception() {
     let (a, t) = run(&["scripted", "scenes/model_1.toml"], &dir.path().join("a"));
     assert!(t.contains("running the workflow"), "progress is shown: {t}");
     assert!(
-        a["perception_model"].as_str().unwrap().contains("ground truth"),
+        a["perception_model"]
+            .as_str()
+            .unwrap()
+            .contains("ground truth"),
         "{a}"
     );
     assert_eq!(a["workflow"]["completed"], true, "{a}");
@@ -44,7 +47,10 @@ fn scripted_is_the_workflow_on_ground_truth_perception() {
     assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");
     // Truth perception scores perfectly against the truth it came from, so the IoUs are 1.
     let iou = &a["detection_iou"];
-    assert!(iou["tumor_mask_iou_mean"].as_f64().unwrap() > 0.999, "{iou}");
+    assert!(
+        iou["tumor_mask_iou_mean"].as_f64().unwrap() > 0.999,
+        "{iou}"
+    );
     let csv = std::fs::read_to_string(dir.path().join("a/cycles.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "{csv}");
     let cloud = carina_core::io::read_point_cloud(dir.path().join("a/cycle_0_0.pcd")).unwrap();
@@ -59,7 +65,10 @@ fn scripted_is_the_workflow_on_ground_truth_perception() {
         &["trial", "scenes/model_1.toml", "--perception", "truth"],
         &dir.path().join("b"),
     );
-    assert_eq!(a["outcome"], b["outcome"], "same scene and seed, same outcome");
+    assert_eq!(
+        a["outcome"], b["outcome"],
+        "same scene and seed, same outcome"
+    );
     assert_eq!(a["sim_time_s"], b["sim_time_s"]);
     let csv_b = std::fs::read_to_string(dir.path().join("b/cycles.csv")).unwrap();
     assert_eq!(csv, csv_b);

@@ -4,9 +4,9 @@
 //! synthetic camera wrote, and a "person" answering the terminal prompts on stdin.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use carina_kinematics::Arm as KinArm;
+use carina_kinematics::ArmModel;
 use carina_ur::fake::{FakeConfig, FakeController};
-use std::io::Write;
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Arc;
@@ -23,13 +23,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn fake(kin: KinArm, home: [f64; 6]) -> FakeController {
-    FakeController::start(FakeConfig {
-        initial_q: home,
-        kinematics: Some(Arc::new(kin)),
-        ..FakeConfig::default()
-    })
-    .unwrap()
+/// A fake controller for the arm `kin` (its URDF's kinematics and joint speed limits).
+fn fake(kin: ArmModel, home: [f64; 6]) -> FakeController {
+    FakeController::start(FakeConfig::for_arm(Arc::new(kin), home)).unwrap()
 }
 
 fn q(v: &[f64]) -> String {
@@ -39,7 +35,13 @@ fn q(v: &[f64]) -> String {
         .join(", ")
 }
 
-fn cell_toml(dir: &Path, prep: &Path, ur10e: &FakeController, ur5: &FakeController) -> String {
+fn cell_toml(
+    dir: &Path,
+    prep: &Path,
+    ur10e: &FakeController,
+    ur5: &FakeController,
+    cuts: u32,
+) -> String {
     let r = root();
     let u = r.join("urdf");
     // Each trigger copies the prepared capture in under a new stem, as a camera SDK's export
@@ -78,8 +80,11 @@ workspace_min_m = [-1.2, -1.2, -0.05]
 workspace_max_m = [1.2, 1.2, 1.5]
 
 [cautery]
-output = {{ kind = "standard", index = 0 }}
 power_w = 24.0
+speed_m_per_s = 0.002
+
+[outputs]
+cautery = {{ kind = "standard", index = 0 }}
 
 [gripper]
 mode = "manual"
@@ -91,12 +96,18 @@ command = ["sh", "-c", {copy:?}]
 timeout_s = 20.0
 ur5_flange_from_camera = {{ xyz_m = [{xyz}], rpy_rad = [{rpy}] }}
 
+[planner]
+cuts = {cuts}
+offset_m = 0.001
+pitch_rad = 0.4939
+surface_model = "poly55"
+tension_per_cut_m = 0.003
+
 [procedure]
 tissue_pose = {{ xyz_m = [0.0, 0.0, 0.0] }}
 ur10e_urdf = "{u10}"
 tool_urdf = "{tool}"
 ur5_urdf = "{u5}"
-planner = {{ cuts = 1, offset_m = 0.001, pitch_rad = 0.4939, surface_model = "poly55" }}
 "#,
         r10 = ur10e.rtde_addr().port(),
         d10 = ur10e.dashboard_addr().port(),
@@ -127,8 +138,18 @@ fn hand_eye() -> ([f64; 3], [f64; 3]) {
     ([t.x, t.y, t.z], [r, pi, y])
 }
 
-#[test]
-fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
+/// A UR cell of two fake controllers at model_1's homes, its camera fed by the synthetic
+/// camera's capture of model_1, planned for `cuts` cuts.
+struct Cell {
+    dir: tempfile::TempDir,
+    prep: PathBuf,
+    ur10e: FakeController,
+    /// Kept alive for the trial (dropping it stops the controller).
+    _ur5: FakeController,
+    cfg: PathBuf,
+}
+
+fn cell(cuts: u32) -> Cell {
     let dir = tempfile::tempdir().unwrap();
     let prep = dir.path().join("prep");
     // The synthetic camera's capture of model_1 at home stands in for the Zivid export.
@@ -142,26 +163,43 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
     std::fs::create_dir_all(dir.path().join("captures")).unwrap();
 
     let u = root().join("urdf");
-    let k10 =
-        KinArm::ur10e_from_urdf(u.join("ur10e.urdf"), Some(&u.join("cautery_tool.urdf"))).unwrap();
-    let k5 = KinArm::ur5_from_urdf(u.join("ur5.urdf"), None).unwrap();
+    let k10 = ArmModel::ur10e_from_urdf(u.join("ur10e.urdf"), Some(&u.join("cautery_tool.urdf")))
+        .unwrap();
+    let k5 = ArmModel::ur5_from_urdf(u.join("ur5.urdf"), None).unwrap();
     let ur10e = fake(k10, UR10E_HOME);
     let ur5 = fake(k5, UR5_HOME);
     let cfg = dir.path().join("cell.toml");
-    std::fs::write(&cfg, cell_toml(dir.path(), &prep, &ur10e, &ur5)).unwrap();
+    std::fs::write(&cfg, cell_toml(dir.path(), &prep, &ur10e, &ur5, cuts)).unwrap();
+    Cell {
+        dir,
+        prep,
+        ur10e,
+        _ur5: ur5,
+        cfg,
+    }
+}
 
-    let out = dir.path().join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_carina"))
+/// `carina trial --backend ur` on the cell, writing into `out`, all pipes open.
+fn spawn_trial(c: &Cell, out: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_carina"))
         .args(["trial", "--backend", "ur", "--config"])
-        .arg(&cfg)
+        .arg(&c.cfg)
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .current_dir(root())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
+    let c = cell(1);
+    let (dir, prep, ur10e) = (&c.dir, &c.prep, &c.ur10e);
+    let out = dir.path().join("out");
+    let mut child = spawn_trial(&c, &out);
     // Accept the segmentation, approve the cut, confirm the gripper pull.
     child.stdin.take().unwrap().write_all(b"a\ny\n\n").unwrap();
     let o = child.wait_with_output().unwrap();
@@ -223,6 +261,67 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
         dt < 1e-5 && dr < 1e-5,
         "measured camera pose off by {dt} m, {dr} rad"
     );
+}
+
+#[test]
+fn sigint_during_the_second_cut_on_the_ur_backend_stops_safely() {
+    let c = cell(2);
+    let out = c.dir.path().join("out");
+    let mut child = spawn_trial(&c, &out);
+    // Both cycles' answers: accept, approve, confirm the pull; stdin stays open.
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(b"a\ny\n\na\ny\n\n").unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let drain = std::thread::spawn(move || std::io::read_to_string(stdout).unwrap());
+    let mut log = String::new();
+    let mut sent = false;
+    for line in BufReader::new(child.stderr.take().unwrap()).lines() {
+        let line = line.unwrap();
+        log.push_str(&line);
+        log.push('\n');
+        if !sent && line.contains("cycle 2/2: resect") {
+            // Let the cut start moving before the signal.
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            let k = Command::new("kill")
+                .args(["-INT", &child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(k.success());
+            sent = true;
+        }
+    }
+    let status = child.wait().unwrap();
+    drop(stdin);
+    let log = format!("{}{log}", drain.join().unwrap());
+    assert!(sent, "the trial never reached cycle 2's cut: {log}");
+    assert!(
+        !status.success(),
+        "an interrupted trial is not a success: {log}"
+    );
+
+    // The controller: cautery output off, the arm still.
+    assert_eq!(
+        c.ur10e.digital_outputs() & 1,
+        0,
+        "cautery output off: {log}"
+    );
+    let q0 = c.ur10e.q();
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let q1 = c.ur10e.q();
+    assert!(
+        q0.iter().zip(q1).all(|(a, b)| (a - b).abs() < 1e-9),
+        "the UR10e still moves: {q0:?} -> {q1:?}"
+    );
+    // The record: the completed cycle, and the run marked interrupted in cycle 1.
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["workflow"]["ended"]["kind"], "interrupted", "{s}");
+    assert_eq!(s["workflow"]["ended"]["cycle"], 1, "{s}");
+    assert_eq!(s["workflow"]["cuts"], 1, "{s}");
+    let csv = std::fs::read_to_string(out.join("cycles.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(rows[0].starts_with("0,true,"), "{csv}");
+    assert!(rows.len() <= 2, "{csv}");
 }
 
 #[test]

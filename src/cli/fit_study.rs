@@ -8,9 +8,9 @@
 
 use anyhow::{Context, Result, bail};
 use carina_core::Frame;
-use carina_core::io::{ReadOptions, read_point_cloud_with};
+use carina_core::io::{ReadOptions, read_cloud_set};
 use carina_surface::{Robust, StudyOptions, SurfaceModel, fit_study_named};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Robust-fit choice on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -49,37 +49,6 @@ pub struct FitStudyArgs {
     pub rmse_tolerance: f64,
 }
 
-fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .with_context(|| format!("{}: cannot list folder", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    f.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                        e.eq_ignore_ascii_case("pcd") || e.eq_ignore_ascii_case("ply")
-                    })
-                })
-                .collect();
-            found.sort();
-            if found.is_empty() {
-                bail!("{}: folder holds no .pcd or .ply file", p.display());
-            }
-            out.extend(found);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
-}
-
-fn name_of(p: &Path) -> String {
-    p.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| p.display().to_string())
-}
-
 /// Runs the study (progress on stderr, results in `args.out`, the choice on stdout).
 pub fn run(args: &FitStudyArgs) -> Result<()> {
     let models: Vec<SurfaceModel> = if args.models.is_empty() {
@@ -91,16 +60,13 @@ pub fn run(args: &FitStudyArgs) -> Result<()> {
             .collect::<Result<_, _>>()
             .context("--models")?
     };
-    let files = expand(&args.clouds)?;
     let opts = ReadOptions {
         scale: args.scale,
         frame: Frame::Trachea,
     };
-    let mut clouds = Vec::with_capacity(files.len());
-    for f in &files {
-        let c = read_point_cloud_with(f, &opts)?;
-        eprintln!("read {} ({} valid points)", f.display(), c.valid_count());
-        clouds.push((name_of(f), c));
+    let clouds = read_cloud_set(&args.clouds, &opts)?;
+    for (name, c) in &clouds {
+        eprintln!("read {name} ({} valid points)", c.valid_count());
     }
     let study = StudyOptions {
         repeats: args.repeats,

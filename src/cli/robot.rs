@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use carina_core::UrPose;
 use carina_core::pose::pose_distance;
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use clap::{Args, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -56,17 +56,17 @@ pub enum RobotCommand {
     },
 }
 
-fn load(args: &ArmArgs) -> Result<Arm> {
+fn load(args: &ArmArgs) -> Result<ArmModel> {
     let d = &args.urdf_dir;
     let arm = match (args.arm, args.flange) {
         (ArmName::Ur10e, false) => {
-            Arm::ur10e_from_urdf(d.join("ur10e.urdf"), Some(&d.join("cautery_tool.urdf")))
+            ArmModel::ur10e_from_urdf(d.join("ur10e.urdf"), Some(&d.join("cautery_tool.urdf")))
         }
-        (ArmName::Ur10e, true) => Arm::ur10e_from_urdf(d.join("ur10e.urdf"), None),
+        (ArmName::Ur10e, true) => ArmModel::ur10e_from_urdf(d.join("ur10e.urdf"), None),
         (ArmName::Ur5, false) => {
-            Arm::ur5_from_urdf(d.join("ur5.urdf"), Some(&d.join("camera_mount.urdf")))
+            ArmModel::ur5_from_urdf(d.join("ur5.urdf"), Some(&d.join("camera_mount.urdf")))
         }
-        (ArmName::Ur5, true) => Arm::ur5_from_urdf(d.join("ur5.urdf"), None),
+        (ArmName::Ur5, true) => ArmModel::ur5_from_urdf(d.join("ur5.urdf"), None),
     };
     arm.with_context(|| format!("loading the {:?} from {}", args.arm, d.display()))
 }

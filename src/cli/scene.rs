@@ -1,19 +1,9 @@
 //! `carina scene …`: scene-file utilities.
 //!
-//! `carina scene check` loads what `carina trial` loads from a scene, so that a scene that
-//! passes cannot fail a trial at load time: the scene itself (syntax, fields, ranges), every
-//! URDF the simulated cell reads (parsed within the URDF bounds of `carina-kinematics`), the
-//! arm chains and tool transforms built from them (UR DH structure, six limited joints), the
-//! home joints against the URDF limits, the gripper's stage joint, and the perception model
-//! file (its structure, interface and metadata, as checked before ONNX Runtime sees it).
+//! `carina scene check` runs the trial's preflight ([`carina_trial::check`]) on each file.
 
 use anyhow::{Result, bail};
-use carina_core::scene::{ArmConfig, Scene};
-use carina_kinematics::{Arm as KinArm, read_robot};
-use carina_perception::DEFAULT_MODEL;
-use carina_perception::onnx::check_model_file;
-use carina_sim::cell::{CAUTERY_URDF, GRIPPER_JOINT, GRIPPER_URDF};
-use carina_sim::robot::merge_tool;
+use carina_trial::check::check_scene;
 use clap::Subcommand;
 use std::path::{Path, PathBuf};
 
@@ -47,7 +37,7 @@ pub fn run(cmd: &SceneCommand) -> Result<()> {
 fn check(files: &[PathBuf], model: Option<&Path>) -> Result<()> {
     let mut bad = 0usize;
     for f in files {
-        match check_one(f, model) {
+        match check_scene(f, model) {
             Ok(summary) => println!("ok    {summary}"),
             Err(problems) => {
                 bad += 1;
@@ -65,136 +55,4 @@ fn check(files: &[PathBuf], model: Option<&Path>) -> Result<()> {
         bail!("{bad} of {} scene file(s) invalid", files.len());
     }
     Ok(())
-}
-
-/// The model `carina trial` would load: `model`, else the shipped one under the current
-/// folder, else under the build's workspace.
-fn model_path(model: Option<&Path>) -> PathBuf {
-    match model {
-        Some(m) => m.to_path_buf(),
-        None => {
-            let here = PathBuf::from(DEFAULT_MODEL);
-            if here.is_file() {
-                here
-            } else {
-                Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_MODEL)
-            }
-        }
-    }
-}
-
-/// Checks one scene; every problem found is one line naming the file and the field.
-fn check_one(path: &Path, model: Option<&Path>) -> std::result::Result<String, Vec<String>> {
-    let scene = Scene::load(path).map_err(|e| vec![format!("{e:#}")])?;
-    let mut problems = Vec::new();
-    let at = |field: &str, msg: String| format!("{}: field `{field}`: {msg}", path.display());
-
-    // Every URDF the simulated cell reads, parsed within the URDF bounds.
-    let ur10e = scene.resolve(&scene.robots.ur10e.urdf);
-    let ur5 = scene.resolve(&scene.robots.ur5.urdf);
-    let mount = scene.resolve(&scene.camera.mount_urdf);
-    let tool = scene.resolve(Path::new(CAUTERY_URDF));
-    let gripper = scene.resolve(Path::new(GRIPPER_URDF));
-    let urdfs = [
-        ("robots.ur10e.urdf", &ur10e),
-        ("robots.ur5.urdf", &ur5),
-        ("camera.mount_urdf", &mount),
-        ("<the cautery tool, next to the scene's folder>", &tool),
-        ("<the gripper, next to the scene's folder>", &gripper),
-    ];
-    let mut robots = Vec::new();
-    for (field, file) in urdfs {
-        if !file.is_file() {
-            problems.push(at(
-                field,
-                format!("file {} does not exist", file.display()),
-            ));
-            robots.push(None);
-            continue;
-        }
-        match read_robot(file) {
-            Ok(r) => robots.push(Some(r)),
-            Err(e) => {
-                problems.push(at(field, e.to_string()));
-                robots.push(None);
-            }
-        }
-    }
-
-    // The arms as the cell builds them: chain + tool, the merged robot, home within limits.
-    if let [Some(ur10e_r), Some(ur5_r), Some(mount_r), Some(tool_r), gripper_r] = &robots[..] {
-        let arms = [
-            ("robots.ur10e", &scene.robots.ur10e, &ur10e, ur10e_r, &tool, tool_r, true),
-            ("robots.ur5", &scene.robots.ur5, &ur5, ur5_r, &mount, mount_r, false),
-        ];
-        for (field, cfg, arm_path, arm_r, tool_path, tool_r, is_ur10e) in arms {
-            if let Err(e) = merge_tool(arm_r, arm_path, "wrist_3_link", tool_r, tool_path, "flange")
-            {
-                problems.push(at(&format!("{field}.urdf"), e.to_string()));
-                continue;
-            }
-            check_arm(field, cfg, arm_path, tool_path, is_ur10e, &at, &mut problems);
-        }
-        if let Some(g) = gripper_r
-            && !g.joints.iter().any(|j| j.name == GRIPPER_JOINT)
-        {
-            problems.push(at(
-                "<the gripper, next to the scene's folder>",
-                format!(
-                    "{}: <joint name=\"{GRIPPER_JOINT}\">: the gripper's prismatic stage joint is missing",
-                    gripper.display()
-                ),
-            ));
-        }
-    }
-
-    // The perception model, as checked before ONNX Runtime sees it.
-    let model = model_path(model);
-    if let Err(e) = check_model_file(&model) {
-        problems.push(at("<perception model, --model>", e.to_string()));
-    }
-
-    if problems.is_empty() {
-        Ok(format!("{}  ({})", scene.summary(), path.display()))
-    } else {
-        Err(problems)
-    }
-}
-
-/// The arm's kinematics (UR chain + tool transform) and its home joints against the limits.
-fn check_arm(
-    field: &str,
-    cfg: &ArmConfig,
-    arm: &Path,
-    tool: &Path,
-    is_ur10e: bool,
-    at: &dyn Fn(&str, String) -> String,
-    problems: &mut Vec<String>,
-) {
-    let kin = if is_ur10e {
-        KinArm::ur10e_from_urdf(arm, Some(tool))
-    } else {
-        KinArm::ur5_from_urdf(arm, Some(tool))
-    };
-    match kin {
-        Err(e) => problems.push(at(&format!("{field}.urdf"), e.to_string())),
-        Ok(k) => {
-            let limits = k.limits();
-            if cfg.home_q_rad.len() != limits.names.len() {
-                problems.push(at(
-                    &format!("{field}.home_q_rad"),
-                    format!(
-                        "{} values for the URDF's {} joints",
-                        cfg.home_q_rad.len(),
-                        limits.names.len()
-                    ),
-                ));
-            } else if let Some((i, name)) = limits.position_violation(&cfg.home_q_rad) {
-                problems.push(at(
-                    &format!("{field}.home_q_rad[{i}]"),
-                    format!("joint `{name}` is outside its URDF limits"),
-                ));
-            }
-        }
-    }
 }

@@ -71,6 +71,9 @@ pub struct CommonArgs {
     /// Write every capture (always on for `--backend ur`).
     #[arg(long)]
     pub captures: bool,
+    /// Write no rerun recording (by default `recording.rrd` in the output folder).
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 /// Arguments of `carina scripted`: `carina trial --perception truth` on a scene.
@@ -91,8 +94,10 @@ fn options(common: &CommonArgs, perception: PerceptionChoice) -> TrialOptions {
             SupervisorArg::Interactive => SupervisorPolicy::Interactive,
         }),
         captures: common.captures,
+        record: !common.no_record,
         perception,
         quiet: false,
+        interrupt: super::interrupt(),
     }
 }
 

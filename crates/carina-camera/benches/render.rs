@@ -1,17 +1,19 @@
 //! Render speed of model_1 at 1224 × 1024 (2 × 2 mode): frames/s (1 / time) and rays/s
 //! (criterion's element throughput; rays = primary + projector rays of one frame), with 2
 //! threads and with 1 thread; the same view mid-procedure (gripper jaws and cautery tool in
-//! view) with 2 threads.
+//! view) with 2 threads; the Zivid's full 2448 × 2048 resolution with 2 threads; the scene
+//! build (tissue model + ray-casting acceleration) and the acceleration alone (what a
+//! camera pays per capture of a changed tissue).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use carina_camera::{
-    RenderOptions, RenderScene, SyntheticCamera, cautery_tool, gripper_jaws, scene_world,
+    CellFixtures, RenderOptions, RenderScene, SyntheticCamera, cautery_tool, gripper_jaws,
+    scene_world,
 };
 use carina_core::Pose;
 use carina_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use carina_core::scene::{CameraResolution, Scene};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use std::path::Path;
 
 /// Rays (primary + projector) of one frame of `world`.
 fn rays_of(cam: &SyntheticCamera, world: &RenderScene) -> u64 {
@@ -23,7 +25,7 @@ fn rays_of(cam: &SyntheticCamera, world: &RenderScene) -> u64 {
 }
 
 fn bench(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml");
+    let path = carina_core::fixtures::scene_path("model_1");
     let mut scene = Scene::load(path).unwrap();
     scene.camera.resolution = CameraResolution::Sub2x2;
     let world = scene_world(&scene).unwrap();
@@ -76,10 +78,35 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+    let mut full_scene = scene.clone();
+    full_scene.camera.resolution = CameraResolution::Full;
+    let full_cam = SyntheticCamera::from_scene(&full_scene, None).unwrap();
+    let full_rays = rays_of(&full_cam, &world);
+    let mut g = c.benchmark_group("render_model_1_2448x2048");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(full_rays));
+    g.bench_function("2_threads", |b| {
+        b.iter(|| {
+            full_cam
+                .capture(
+                    &world,
+                    &RenderOptions {
+                        threads: 2,
+                        seed: 1,
+                    },
+                )
+                .unwrap()
+        })
+    });
+    g.finish();
     let mut g = c.benchmark_group("scene_build_model_1");
     g.sample_size(10);
     g.bench_function("tissue_model_and_accel", |b| {
         b.iter(|| scene_world(&scene).unwrap())
+    });
+    let model = carina_tissue::TissueModel::from_scene(&scene).unwrap();
+    g.bench_function("accel_only", |b| {
+        b.iter(|| RenderScene::from_tissue(&model, &CellFixtures::default()).unwrap())
     });
     g.finish();
 }

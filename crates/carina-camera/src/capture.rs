@@ -1,9 +1,9 @@
 //! One snapshot of a scene: build the render scene, place the camera, render, write files.
 
+use crate::material::CLASS_NAMES;
 use crate::mount::CameraMount;
 use crate::render::{CameraView, RenderOptions, RenderStats, SyntheticFrame, render};
 use crate::sensor::SensorModel;
-use crate::surface::CLASS_NAMES;
 use crate::world::{CellFixtures, RenderScene};
 use crate::{CameraError, Result, zivid};
 use carina_core::io::capture::{CapturePaths, write_capture};

@@ -15,15 +15,8 @@ pub enum CameraError {
     #[error(transparent)]
     Tissue(#[from] carina_tissue::TissueError),
     /// A configuration value is out of range; `field` names it.
-    #[error("{context}: field `{field}`: {message}")]
-    Invalid {
-        /// Where the value came from (a file or a type name).
-        context: String,
-        /// The offending field.
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] carina_core::error::Invalid),
     /// A file or folder could not be written or read.
     #[error("{path}: {source}")]
     Io {
@@ -38,19 +31,6 @@ pub enum CameraError {
 pub type Result<T> = std::result::Result<T, CameraError>;
 
 impl CameraError {
-    /// Shorthand for [`CameraError::Invalid`].
-    pub fn invalid(
-        context: impl Into<String>,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self::Invalid {
-            context: context.into(),
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-
     /// Wraps an I/O error with its path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io {
@@ -59,3 +39,5 @@ impl CameraError {
         }
     }
 }
+
+carina_core::impl_invalid!(CameraError);

@@ -21,28 +21,28 @@
 //! lies under the felt (both axis-aligned with the trachea frame), wherever `tissue.pose` puts
 //! the model. The scenes' UR5 home joints put the camera 0.42 m straight above the tissue origin.
 //!
-//! Label ids are listed in [`surface`]. Depth is along the optical axis (m); the organized
+//! Label ids are listed in [`carina_core::label`]. Depth is along the optical axis (m); the organized
 //! PCD/PLY are in the camera optical frame, metres, NaN where no point.
 
 pub mod capture;
 pub mod dataset;
 pub mod error;
 mod hash;
+pub mod material;
 pub mod mount;
 pub mod primitives;
 pub mod render;
 pub mod sensor;
-pub mod surface;
 pub mod voxel;
 pub mod world;
 pub mod zivid;
 
 pub use capture::{SyntheticCamera, scene_world, write_frame};
 pub use error::{CameraError, Result};
+pub use material::{CLASS_NAMES, LabelClass, Surface};
 pub use mount::{CameraMount, looking_down};
 pub use primitives::{Primitive, Shape};
 pub use render::{CameraView, RenderOptions, RenderStats, SyntheticFrame, render};
 pub use sensor::SensorModel;
-pub use surface::{CLASS_NAMES, LabelClass, Surface};
 pub use voxel::{VoxelAccel, VoxelVolume};
 pub use world::{CellFixtures, RenderScene, cautery_tool, gripper_jaws};

@@ -7,13 +7,13 @@
 use crate::{CameraError, Result};
 use carina_core::Pose;
 use carina_core::scene::Scene;
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 
 /// The UR5 with the camera mount, placed in the world.
 #[derive(Debug, Clone)]
 pub struct CameraMount {
-    arm: Arm,
+    arm: ArmModel,
     world_from_ur5_base: Pose,
 }
 
@@ -23,7 +23,7 @@ impl CameraMount {
     pub fn from_scene(scene: &Scene) -> Result<Self> {
         let urdf = scene.resolve(&scene.robots.ur5.urdf);
         let mount = scene.resolve(&scene.camera.mount_urdf);
-        let arm = Arm::ur5_from_urdf(&urdf, Some(mount.as_path()))?;
+        let arm = ArmModel::ur5_from_urdf(&urdf, Some(mount.as_path()))?;
         Ok(Self {
             arm,
             world_from_ur5_base: scene.robots.ur5.base.to_pose(),
@@ -41,7 +41,7 @@ impl CameraMount {
     }
 
     /// The arm model (chain, IK, mount).
-    pub fn arm(&self) -> &Arm {
+    pub fn arm(&self) -> &ArmModel {
         &self.arm
     }
 

@@ -4,7 +4,7 @@
 //! along the optical axis); intersections return the smallest `t` in `(t_min, t_max)` where the
 //! ray enters the object from outside. Rays starting inside an object do not hit it.
 
-use crate::surface::Surface;
+use crate::material::Surface;
 use carina_core::Pose;
 use nalgebra::{Matrix3, Point3, Vector3};
 

@@ -2,8 +2,8 @@
 //! hit (shadow for colour and depth), then the sensor model; row bands over threads.
 
 use crate::hash::{PixelRng, grain3, mix64, value_noise3};
+use crate::material::Surface;
 use crate::sensor::{Dropout, SensorModel};
-use crate::surface::Surface;
 use crate::world::{Hit, ObjectMask, RenderScene};
 use crate::{CameraError, Result};
 use carina_core::{CameraIntrinsics, Pose, RgbdFrame};

@@ -7,7 +7,7 @@
 //! Cell boundaries are recomputed from the cell index at every step (no accumulated drift).
 
 use crate::hash::floor_i32;
-use crate::surface::Surface;
+use crate::material::Surface;
 use carina_core::Pose;
 use nalgebra::{Matrix3, Point3, Vector3};
 
@@ -17,7 +17,49 @@ pub const BRICK: i32 = 8;
 pub const NORMAL_RADIUS: i32 = 4;
 
 /// Summed-volume table: entry `(x, y, z)` counts occupied voxels in `[0, x) × [0, y) × [0, z)`.
+///
+/// Built separably (prefix sums along x, then y, then z): the same integers as the 3-D
+/// inclusion–exclusion recurrence, in three streaming passes the compiler vectorizes.
 fn summed_volume(dims: &[i32; 3], data: &[u8]) -> Vec<u32> {
+    let (nx, ny, nz) = (dims[0] as usize, dims[1] as usize, dims[2] as usize);
+    let (sx, sy) = (nx + 1, ny + 1);
+    let slice = sx * sy;
+    let mut sat = vec![0u32; slice * (nz + 1)];
+    // Rows: prefix along x of each voxel row, stored at (y + 1, z + 1).
+    for z in 0..nz {
+        for y in 0..ny {
+            let src = &data[(z * ny + y) * nx..][..nx];
+            let dst = &mut sat[(z + 1) * slice + (y + 1) * sx..][..sx];
+            let mut acc = 0u32;
+            dst[0] = 0;
+            for (d, &v) in dst[1..].iter_mut().zip(src) {
+                acc += u32::from(v != 0);
+                *d = acc;
+            }
+        }
+    }
+    // Along y within each slice, then along z across slices.
+    for z in 1..=nz {
+        let s = &mut sat[z * slice..][..slice];
+        for y in 1..sy {
+            let (prev, cur) = s.split_at_mut(y * sx);
+            for (c, p) in cur[..sx].iter_mut().zip(&prev[(y - 1) * sx..]) {
+                *c += *p;
+            }
+        }
+    }
+    for z in 1..=nz {
+        let (prev, cur) = sat.split_at_mut(z * slice);
+        for (c, p) in cur[..slice].iter_mut().zip(&prev[(z - 1) * slice..]) {
+            *c += *p;
+        }
+    }
+    sat
+}
+
+/// The inclusion–exclusion recurrence the table was first built with (the reference).
+#[cfg(test)]
+fn summed_volume_reference(dims: &[i32; 3], data: &[u8]) -> Vec<u32> {
     let (nx, ny, nz) = (dims[0] as usize, dims[1] as usize, dims[2] as usize);
     let (sx, sy) = (nx + 1, ny + 1);
     let mut sat = vec![0u32; sx * sy * (nz + 1)];
@@ -51,7 +93,36 @@ pub trait VoxelVolume {
     fn voxel_size_m(&self) -> f64;
     /// Surface shown by voxel `(i, j, k)` (`Surface::None` for air).
     fn surface_at(&self, i: usize, j: usize, k: usize) -> Surface;
+    /// The surface codes (`Surface as u8`) of all voxels in storage order
+    /// `i + nx·(j + ny·k)`. The default asks [`VoxelVolume::surface_at`] voxel by voxel;
+    /// implementations with a dense buffer override it with a bulk conversion.
+    fn surface_codes(&self) -> Vec<u8> {
+        let d = self.dims();
+        let mut data = Vec::with_capacity(d[0] * d[1] * d[2]);
+        for k in 0..d[2] {
+            for j in 0..d[1] {
+                for i in 0..d[0] {
+                    data.push(self.surface_at(i, j, k) as u8);
+                }
+            }
+        }
+        data
+    }
 }
+
+/// Surface code of every voxel byte (material bits → `Surface`).
+const VOXEL_BYTE_TO_SURFACE: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut b = 0;
+    while b < 256 {
+        // Material codes 1..=4 (base, trachea, tumor, char) are the same numbers as the
+        // matching surfaces; 0 and the unused codes 5..=7 are air.
+        let m = (b & 7) as u8;
+        t[b] = if m <= 4 { m } else { 0 };
+        b += 1;
+    }
+    t
+};
 
 impl VoxelVolume for carina_tissue::VoxelGrid {
     fn dims(&self) -> [usize; 3] {
@@ -65,6 +136,12 @@ impl VoxelVolume for carina_tissue::VoxelGrid {
     }
     fn surface_at(&self, i: usize, j: usize, k: usize) -> Surface {
         Surface::from_material(self.material_at_index(i, j, k))
+    }
+    fn surface_codes(&self) -> Vec<u8> {
+        self.voxels()
+            .iter()
+            .map(|v| VOXEL_BYTE_TO_SURFACE[v.0 as usize])
+            .collect()
     }
 }
 
@@ -108,13 +185,13 @@ impl VoxelAccel {
                 format!("bad grid {d:?} at {s} m"),
             ));
         }
-        let mut data = Vec::with_capacity(d[0] * d[1] * d[2]);
-        for k in 0..d[2] {
-            for j in 0..d[1] {
-                for i in 0..d[0] {
-                    data.push(volume.surface_at(i, j, k) as u8);
-                }
-            }
+        let data = volume.surface_codes();
+        if data.len() != d[0] * d[1] * d[2] {
+            return Err(crate::CameraError::invalid(
+                "voxel volume",
+                "surface_codes",
+                format!("{} codes for a {d:?} grid", data.len()),
+            ));
         }
         Ok(Self::from_codes(
             d,
@@ -143,10 +220,13 @@ impl VoxelAccel {
         for k in 0..dims[2] {
             for j in 0..dims[1] {
                 let row = ((k * dims[1] + j) * dims[0]) as usize;
-                for i in 0..dims[0] {
-                    if data[row + i as usize] != 0 {
-                        let b = ((k / BRICK) * bdims[1] + j / BRICK) * bdims[0] + i / BRICK;
-                        bricks[b as usize] = 1;
+                let b0 = ((k / BRICK) * bdims[1] + j / BRICK) * bdims[0];
+                for (bi, run) in data[row..row + dims[0] as usize]
+                    .chunks(BRICK as usize)
+                    .enumerate()
+                {
+                    if run.iter().any(|&c| c != 0) {
+                        bricks[b0 as usize + bi] = 1;
                     }
                 }
             }
@@ -458,6 +538,40 @@ mod tests {
             }
         }
         best
+    }
+
+    #[test]
+    fn separable_summed_volume_matches_the_recurrence_and_codes_match_surface_at() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for d in [[1i32, 1, 1], [7, 5, 3], [17, 4, 9]] {
+            let n = (d[0] * d[1] * d[2]) as usize;
+            let data: Vec<u8> = (0..n).map(|_| rng.random_range(0..3u8)).collect();
+            assert_eq!(summed_volume(&d, &data), summed_volume_reference(&d, &data));
+        }
+        let mut g = carina_tissue::VoxelGrid::new([5, 4, 3], Point3::origin(), 1.0);
+        for (n, m) in [
+            carina_tissue::Material::Base,
+            carina_tissue::Material::Trachea,
+            carina_tissue::Material::Tumor,
+            carina_tissue::Material::Char,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            g.set_voxel(n, n % 4, n % 3, carina_tissue::Voxel::pristine(m));
+            g.set_voxel(4 - n, 3, 2, carina_tissue::Voxel::pristine(m).moved_out());
+        }
+        g.set_voxel(0, 3, 0, carina_tissue::Voxel(0b0101_1010));
+        let mut slow = Vec::new();
+        for k in 0..3 {
+            for j in 0..4 {
+                for i in 0..5 {
+                    slow.push(VoxelVolume::surface_at(&g, i, j, k) as u8);
+                }
+            }
+        }
+        assert_eq!(g.surface_codes(), slow);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 //! (grounding plate, black felt, gripper jaws, cautery tool), all placed in the world frame.
 
 use crate::Result;
+use crate::material::Surface;
 use crate::primitives::{CompiledPrimitive, Primitive};
-use crate::surface::Surface;
 use crate::voxel::{VoxelAccel, VoxelHit, VoxelVolume};
 use carina_core::Pose;
 use nalgebra::{Point3, Translation3, Vector3};

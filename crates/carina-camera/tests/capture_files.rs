@@ -11,8 +11,8 @@ use nalgebra::Point3;
 use std::path::{Path, PathBuf};
 
 fn scene_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes")
+    carina_core::fixtures::workspace_root()
+        .join("scenes")
         .join(name)
 }
 
@@ -173,7 +173,7 @@ fn ur10e_at_home_is_out_of_the_camera_view() {
                 > 0.3
         );
         let tool = scene.resolve(Path::new("../urdf/cautery_tool.urdf"));
-        let arm = carina_kinematics::Arm::ur10e_from_urdf(
+        let arm = carina_kinematics::ArmModel::ur10e_from_urdf(
             scene.resolve(&scene.robots.ur10e.urdf),
             Some(tool.as_path()),
         )

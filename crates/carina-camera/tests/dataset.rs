@@ -8,9 +8,7 @@ use std::path::Path;
 
 #[test]
 fn generated_dataset_is_consistent_and_deterministic() {
-    let template =
-        Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml"))
-            .unwrap();
+    let template = Scene::load(carina_core::fixtures::scene_path("model_1")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let spec = |out: &Path| DatasetSpec {
         scenes: 3,
@@ -78,7 +76,7 @@ fn generated_dataset_is_consistent_and_deterministic() {
 
 #[test]
 fn shipped_small_dataset_and_trachea_clouds_read_back() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../datasets");
+    let root = carina_core::fixtures::workspace_root().join("datasets");
     let coco: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("synthetic_small/coco.json")).unwrap(),
     )

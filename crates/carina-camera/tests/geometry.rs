@@ -138,8 +138,8 @@ impl DepthAt for carina_camera::SyntheticFrame {
 }
 
 fn scene_path(name: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes")
+    carina_core::fixtures::workspace_root()
+        .join("scenes")
         .join(name)
 }
 

@@ -23,6 +23,20 @@ pub struct CameraIntrinsics {
 }
 
 impl CameraIntrinsics {
+    /// An ideal pinhole of `width_px × height_px` with focal length `f_px` on both axes and the
+    /// principal point at the image centre (`(w − 1) / 2, (h − 1) / 2`: pixel centres at
+    /// integer coordinates).
+    pub fn centered(width_px: u32, height_px: u32, f_px: f64) -> Self {
+        Self {
+            width_px,
+            height_px,
+            fx_px: f_px,
+            fy_px: f_px,
+            cx_px: (f64::from(width_px) - 1.0) / 2.0,
+            cy_px: (f64::from(height_px) - 1.0) / 2.0,
+        }
+    }
+
     /// Checks that the intrinsics describe a real camera.
     pub fn validate(&self) -> Result<()> {
         let ctx = "CameraIntrinsics";
@@ -180,14 +194,7 @@ mod tests {
     use super::*;
 
     fn zivid_like() -> CameraIntrinsics {
-        CameraIntrinsics {
-            width_px: 1224,
-            height_px: 1024,
-            fx_px: 1250.0,
-            fy_px: 1250.0,
-            cx_px: 611.5,
-            cy_px: 511.5,
-        }
+        CameraIntrinsics::centered(1224, 1024, 1250.0)
     }
 
     #[test]

@@ -2,6 +2,8 @@
 //! trajectories back on that clock, a fixed-frame camera, a cautery and a gripper that
 //! remember what they were told, and two supervisors.
 
+use crate::checks::{check_power, check_retraction, check_start};
+use crate::motion::MotionTracker;
 use crate::supervisor::{CutReview, Decision, SegmentationReview, Supervisor};
 use crate::traits::{Arm, Cautery, Clock, Gripper, MotionId, MotionStatus, RgbdCamera};
 use crate::{HalError, Result};
@@ -37,17 +39,10 @@ impl Clock for ManualClock {
     }
 }
 
-struct Motion {
-    id: MotionId,
-    trajectory: Trajectory,
-    start: Duration,
-    status: MotionStatus,
-}
-
 struct ArmState {
     q_rad: Vec<f64>,
-    motion: Option<Motion>,
-    next_id: u64,
+    /// Motions, started at clock times.
+    motions: MotionTracker<Duration>,
 }
 
 /// A kinematic arm: it follows any accepted trajectory exactly, in clock time.
@@ -82,8 +77,7 @@ impl DummyArm {
             start_tolerance_rad: 1e-3,
             state: Mutex::new(ArmState {
                 q_rad,
-                motion: None,
-                next_id: 1,
+                motions: MotionTracker::new(),
             }),
         })
     }
@@ -91,9 +85,7 @@ impl DummyArm {
     /// Advances the playing motion to the clock's time.
     fn update(&self, st: &mut ArmState) {
         let now = self.clock.now();
-        if let Some(m) = st.motion.as_mut()
-            && let MotionStatus::Running { .. } = m.status
-        {
+        if let Some(m) = st.motions.running_mut() {
             let t = (now - m.start).as_secs_f64();
             let duration = m.trajectory.duration_s();
             if let Some(q) = m.trajectory.sample_positions(t) {
@@ -108,30 +100,6 @@ impl DummyArm {
             };
         }
     }
-}
-
-/// Checks that a trajectory starts at `q_rad` within `tolerance_rad`.
-pub fn check_start(
-    limits: &JointLimits,
-    trajectory: &Trajectory,
-    q_rad: &[f64],
-    tolerance_rad: f64,
-) -> Result<()> {
-    let first = &trajectory.points[0].positions_rad;
-    let (joint, distance_rad) = first
-        .iter()
-        .zip(q_rad)
-        .enumerate()
-        .map(|(i, (a, b))| (i, (a - b).abs()))
-        .fold((0, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-    if distance_rad > tolerance_rad {
-        return Err(HalError::StartMismatch {
-            joint: limits.names[joint].clone(),
-            distance_rad,
-            tolerance_rad,
-        });
-    }
-    Ok(())
 }
 
 impl Arm for DummyArm {
@@ -159,39 +127,17 @@ impl Arm for DummyArm {
             &st.q_rad,
             self.start_tolerance_rad,
         )?;
-        let id = MotionId(st.next_id);
-        st.next_id += 1;
-        if let Some(old) = st.motion.as_mut()
-            && !old.status.is_terminal()
-        {
-            old.status = MotionStatus::Stopped;
-        }
-        st.motion = Some(Motion {
-            id,
-            trajectory: trajectory.clone(),
-            start: self.clock.now(),
-            status: MotionStatus::Running { progress: 0.0 },
-        });
-        Ok(id)
+        Ok(st.motions.start(trajectory.clone(), self.clock.now()))
     }
     fn motion_status(&self, id: MotionId) -> Result<MotionStatus> {
         let mut st = lock(&self.state);
         self.update(&mut st);
-        match st.motion.as_ref() {
-            Some(m) if m.id == id => Ok(m.status.clone()),
-            // Older motions were superseded.
-            _ if id.0 > 0 && id.0 < st.next_id => Ok(MotionStatus::Stopped),
-            _ => Err(HalError::UnknownMotion(id)),
-        }
+        st.motions.arm_status(id)
     }
     fn stop(&self) -> Result<()> {
         let mut st = lock(&self.state);
         self.update(&mut st);
-        if let Some(m) = st.motion.as_mut()
-            && !m.status.is_terminal()
-        {
-            m.status = MotionStatus::Stopped;
-        }
+        st.motions.end(MotionStatus::Stopped);
         Ok(())
     }
 }
@@ -234,16 +180,6 @@ impl DummyCautery {
     }
 }
 
-/// Checks a power command against `[0, max_power_w]`.
-pub fn check_power(power_w: f64, max_power_w: f64) -> Result<()> {
-    if !(power_w.is_finite() && (0.0..=max_power_w).contains(&power_w)) {
-        return Err(HalError::OutOfRange(format!(
-            "cautery power {power_w} W outside [0, {max_power_w}] W"
-        )));
-    }
-    Ok(())
-}
-
 impl Cautery for DummyCautery {
     fn set_power_w(&self, power_w: f64) -> Result<()> {
         check_power(power_w, self.max_power_w)?;
@@ -270,17 +206,6 @@ impl DummyGripper {
             retraction_m: Mutex::new(0.0),
         }
     }
-}
-
-/// Checks a retraction command keeps the gripper within `[0, max_m]`; returns the new value.
-pub fn check_retraction(current_m: f64, distance_m: f64, max_m: f64) -> Result<f64> {
-    let next = current_m + distance_m;
-    if !(distance_m.is_finite() && (0.0..=max_m).contains(&next)) {
-        return Err(HalError::OutOfRange(format!(
-            "gripper retraction to {next} m outside [0, {max_m}] m"
-        )));
-    }
-    Ok(next)
 }
 
 impl Gripper for DummyGripper {

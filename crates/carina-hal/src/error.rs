@@ -86,6 +86,9 @@ pub enum HalError {
     /// A communication timeout.
     #[error("timeout: {0}")]
     Timeout(String),
+    /// A stop was requested from outside (signal, stop button); the arm was stopped.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
     /// Any other backend error.
     #[error("backend: {0}")]
     Backend(String),

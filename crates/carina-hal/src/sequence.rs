@@ -3,7 +3,7 @@
 //! (on the backend's clock) until it ends. The procedure itself is `carina-workflow`'s.
 
 use crate::traits::{Arm, Clock, MotionStatus};
-use crate::{HalError, Result};
+use crate::{HalError, Interrupt, Result};
 use carina_core::Trajectory;
 use std::time::Duration;
 
@@ -18,10 +18,36 @@ pub fn run_motion(
     trajectory: &Trajectory,
     margin: Duration,
 ) -> Result<Vec<f64>> {
+    run_motion_until(arm, clock, trajectory, margin, &Interrupt::default())
+}
+
+/// [`run_motion`] that also stops the arm and returns [`HalError::Interrupted`] as soon as
+/// `interrupt` is raised (checked before the motion is sent and at every poll, every [`POLL`]
+/// of the backend's clock).
+pub fn run_motion_until(
+    arm: &dyn Arm,
+    clock: &dyn Clock,
+    trajectory: &Trajectory,
+    margin: Duration,
+    interrupt: &Interrupt,
+) -> Result<Vec<f64>> {
+    let interrupted = || {
+        let _ = arm.stop();
+        Err(HalError::Interrupted(format!(
+            "{}: stop requested; the arm was stopped",
+            arm.name()
+        )))
+    };
+    if interrupt.is_raised() {
+        return interrupted();
+    }
     let id = arm.send_trajectory(trajectory)?;
     let budget = Duration::from_secs_f64(trajectory.duration_s()) + margin;
     let start = clock.now();
     loop {
+        if interrupt.is_raised() {
+            return interrupted();
+        }
         match arm.motion_status(id)? {
             MotionStatus::Succeeded => return Ok(arm.joint_state()?.positions_rad),
             MotionStatus::Running { .. } => {

@@ -2,30 +2,29 @@
 #![allow(missing_docs)]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
-use std::path::PathBuf;
 
 const N: usize = 1000;
 
-fn arms() -> Vec<(&'static str, Arm)> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../urdf");
+fn arms() -> Vec<(&'static str, ArmModel)> {
+    let dir = carina_core::fixtures::urdf_dir();
     vec![
         (
             "ur10e",
-            Arm::ur10e_from_urdf(dir.join("ur10e.urdf"), None).unwrap(),
+            ArmModel::ur10e_from_urdf(dir.join("ur10e.urdf"), None).unwrap(),
         ),
         (
             "ur5",
-            Arm::ur5_from_urdf(dir.join("ur5.urdf"), None).unwrap(),
+            ArmModel::ur5_from_urdf(dir.join("ur5.urdf"), None).unwrap(),
         ),
     ]
 }
 
-fn samples(arm: &Arm, seed: u64) -> Vec<[f64; 6]> {
+fn samples(arm: &ArmModel, seed: u64) -> Vec<[f64; 6]> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let l = arm.limits();
     (0..N)

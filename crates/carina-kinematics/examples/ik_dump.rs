@@ -5,19 +5,18 @@
 //! Line format: `q(6) T(16, row-major base_from_flange) n solutions(6 n)`, whitespace-separated.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::PathBuf;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let model = args.get(1).map_or("ur10e", String::as_str);
     let n: usize = args.get(2).map_or(1000, |s| s.parse().unwrap());
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../urdf");
+    let dir = carina_core::fixtures::urdf_dir();
     let arm = match model {
-        "ur5" => Arm::ur5_from_urdf(dir.join("ur5.urdf"), None).unwrap(),
-        _ => Arm::ur10e_from_urdf(dir.join("ur10e.urdf"), None).unwrap(),
+        "ur5" => ArmModel::ur5_from_urdf(dir.join("ur5.urdf"), None).unwrap(),
+        _ => ArmModel::ur10e_from_urdf(dir.join("ur10e.urdf"), None).unwrap(),
     };
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let l = arm.limits().clone();

@@ -12,7 +12,7 @@ use std::path::Path;
 /// Default acceleration limits are the velocity limit reached in this time (s): UR10e shoulder
 /// 2.094 rad/s → 4.19 rad/s², wrists/UR5 3.142 rad/s → 6.28 rad/s². URDF has no acceleration
 /// limits; these are conservative against UR's own joint acceleration maximum. Override them with
-/// [`Arm::set_acceleration_limits`].
+/// [`ArmModel::set_acceleration_limits`].
 pub const DEFAULT_ACCEL_RAMP_S: f64 = 0.5;
 
 /// Link names of this project's UR URDFs.
@@ -33,7 +33,7 @@ pub struct ToolMount<'a> {
 
 /// A 6-joint UR arm with a tool: forward kinematics (URDF chain), closed-form IK, limits.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Arm {
+pub struct ArmModel {
     chain: SerialChain,
     ik: UrIk,
     flange_from_tcp: Pose,
@@ -41,7 +41,7 @@ pub struct Arm {
     ik_weights: [f64; 6],
 }
 
-impl Arm {
+impl ArmModel {
     /// Loads the chain `base_link → flange_link` from `urdf` and, if given, the tool's fixed
     /// `flange_from_tcp` (identity without a tool).
     pub fn load(
@@ -124,7 +124,7 @@ impl Arm {
         self.ik_all_flange(&(base_from_tcp * self.flange_from_tcp.inverse()))
     }
 
-    /// All IK solutions for a flange pose (see [`Arm::ik_all`]).
+    /// All IK solutions for a flange pose (see [`ArmModel::ik_all`]).
     pub fn ik_all_flange(&self, base_from_flange: &Pose) -> Vec<[f64; 6]> {
         self.ik_all_near_flange(base_from_flange, &[0.0; 6])
     }
@@ -141,12 +141,12 @@ impl Arm {
     }
 
     /// The IK solution for a tcp pose nearest to `current` (minimum weighted squared joint
-    /// distance, weights [`Arm::ik_weights`]).
+    /// distance, weights [`ArmModel::ik_weights`]).
     pub fn ik_nearest(&self, base_from_tcp: &Pose, current: &[f64; 6]) -> Result<[f64; 6]> {
         self.ik_nearest_flange(&(base_from_tcp * self.flange_from_tcp.inverse()), current)
     }
 
-    /// The IK solution for a flange pose nearest to `current` (see [`Arm::ik_nearest`]).
+    /// The IK solution for a flange pose nearest to `current` (see [`ArmModel::ik_nearest`]).
     pub fn ik_nearest_flange(
         &self,
         base_from_flange: &Pose,
@@ -154,7 +154,7 @@ impl Arm {
     ) -> Result<[f64; 6]> {
         if let Some((i, name)) = self.limits.position_violation(current) {
             return Err(KinematicsError::invalid(
-                "Arm::ik_nearest",
+                "ArmModel::ik_nearest",
                 format!("current[{i}] ({name})"),
                 format!(
                     "{} rad is outside the joint limits or not finite",
@@ -235,7 +235,7 @@ impl Arm {
             let urdf = e.limit.map_or(f64::INFINITY, |l| l.velocity);
             if !(*v > 0.0 && *v <= urdf) {
                 return Err(KinematicsError::invalid(
-                    "Arm::set_velocity_limits",
+                    "ArmModel::set_velocity_limits",
                     format!("max_velocity_rad_per_s[{i}] ({})", e.joint_name),
                     format!("{v} must be in (0, {urdf}] (the URDF limit)"),
                 ));
@@ -254,7 +254,7 @@ impl Arm {
     pub fn set_ik_weights(&mut self, weights: [f64; 6]) -> Result<()> {
         if weights.iter().any(|w| !w.is_finite() || *w < 0.0) || weights.iter().all(|w| *w == 0.0) {
             return Err(KinematicsError::invalid(
-                "Arm::set_ik_weights",
+                "ArmModel::set_ik_weights",
                 "weights",
                 "must be finite, ≥ 0 and not all 0",
             ));
@@ -294,7 +294,7 @@ impl Arm {
     }
 }
 
-impl ForwardKinematics for Arm {
+impl ForwardKinematics for ArmModel {
     fn dof(&self) -> usize {
         6
     }

@@ -24,6 +24,15 @@ pub enum KinematicsError {
         /// The parser's message (it names the element or field it choked on).
         message: String,
     },
+    /// The file breaks one of the URDF bounds (size, nesting depth, element count, no DTD; see
+    /// [`crate::urdf_load`]); the message names the limit and where it was exceeded.
+    #[error("{path}: URDF rejected: {message}")]
+    Limit {
+        /// The file.
+        path: PathBuf,
+        /// Which limit, and the line/column where it was exceeded.
+        message: String,
+    },
     /// A link named by the caller or by a joint does not exist.
     #[error("{path}: {element}: no link named `{link}`")]
     MissingLink {
@@ -95,15 +104,8 @@ pub enum KinematicsError {
         reason: String,
     },
     /// A caller-supplied value is invalid; `field` names it.
-    #[error("{context}: field `{field}`: {message}")]
-    Invalid {
-        /// Where the value came from (a function or type name).
-        context: String,
-        /// The offending field.
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] carina_core::error::Invalid),
     /// A trajectory cannot be built within the limits; names the sample and joint.
     #[error("{context}: sample {sample} (t = {time_s:.6} s), joint `{joint}`: {message}")]
     TrajectoryLimit {
@@ -126,17 +128,4 @@ pub enum KinematicsError {
 /// Result alias of `carina-kinematics`.
 pub type Result<T> = std::result::Result<T, KinematicsError>;
 
-impl KinematicsError {
-    /// Shorthand for an [`KinematicsError::Invalid`] error.
-    pub fn invalid(
-        context: impl Into<String>,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self::Invalid {
-            context: context.into(),
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-}
+carina_core::impl_invalid!(KinematicsError);

@@ -2,17 +2,18 @@
 //! trajectory time-parameterization.
 //!
 //! * [`load_chain`] / [`load_fixed_transform`] read URDFs (urdf-rs 0.9) into a [`SerialChain`]
-//!   or a rigid [`Pose`](carina_core::Pose).
+//!   or a rigid [`Pose`](carina_core::Pose), within stated [bounds](urdf_load#bounds) (size,
+//!   nesting depth, element count, no DTD) so that hostile files are errors, not crashes.
 //! * [`SerialChain`] computes `base_from_tip`, per-link poses and the geometric Jacobian.
 //! * [`ur_ik`] is the analytic UR solution (up to 8 branches) with [`UrDh`] parameters read from
-//!   the URDF; [`Arm`] bundles chain + IK + tool + limits and implements
+//!   the URDF; [`ArmModel`] bundles chain + IK + tool + limits and implements
 //!   [`carina_core::ForwardKinematics`].
 //! * [`trajectory`] builds joint trajectories through waypoints and Cartesian straight lines.
 //!
 //! ```no_run
-//! use carina_kinematics::{Arm, Result};
+//! use carina_kinematics::{ArmModel, Result};
 //! # fn main() -> Result<()> {
-//! let arm = Arm::ur10e_from_urdf("urdf/ur10e.urdf", Some("urdf/cautery_tool.urdf".as_ref()))?;
+//! let arm = ArmModel::ur10e_from_urdf("urdf/ur10e.urdf", Some("urdf/cautery_tool.urdf".as_ref()))?;
 //! let q = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0];
 //! let base_from_tcp = arm.fk(&q);
 //! let all = arm.ik_all(&base_from_tcp);
@@ -28,9 +29,12 @@ pub mod ur_ik;
 pub mod urdf_load;
 mod xml_check;
 
-pub use arm::{Arm, ToolMount};
+pub use arm::{ArmModel, ToolMount};
 pub use chain::{ChainElement, JointKind, JointLimit, SerialChain};
 pub use error::{KinematicsError, Result};
 pub use trajectory::{CartesianLineSpec, cartesian_line, joint_trajectory};
 pub use ur_ik::{UrDh, UrIk};
-pub use urdf_load::{chain_from_robot, load_chain, load_fixed_transform, read_robot};
+pub use urdf_load::{
+    MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, chain_from_robot, load_chain,
+    load_fixed_transform, parse_robot, read_robot,
+};

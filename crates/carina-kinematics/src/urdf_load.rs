@@ -1,4 +1,21 @@
 //! Loading serial chains and fixed transforms from URDF files (urdf-rs).
+//!
+//! # Bounds
+//!
+//! A URDF is outside data (shared between labs, possibly truncated or crafted), and urdf-rs
+//! parses it recursively. Before the parser sees a file, [`read_robot`] / [`parse_robot`] check,
+//! in one iterative pass (no recursion, memory independent of the input's depth):
+//!
+//! * size: at most [`MAX_URDF_BYTES`] (checked while reading, so `/dev/zero` or a FIFO is an
+//!   error, not a hang);
+//! * nesting: elements at most [`MAX_URDF_DEPTH`] deep (a real URDF is ~5 deep; 100 000 nested
+//!   elements used to overflow the stack);
+//! * element count: at most [`MAX_URDF_ELEMENTS`];
+//! * no DTD: a `<!DOCTYPE …[…]>` internal subset or any `<!ENTITY` declaration is rejected
+//!   (that is how an entity-expansion bomb is written; URDF never needs one).
+//!
+//! Breaking one is a [`KinematicsError::Limit`] naming the file, the limit and the line/column,
+//! returned in well under a second and a few MB whatever the input.
 
 use crate::chain::{ChainElement, JointKind, JointLimit, SerialChain};
 use crate::{KinematicsError, Result};
@@ -9,15 +26,73 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use urdf_rs::{Joint, JointType, Robot};
 
-/// Reads and parses a URDF file; errors name the file.
+/// Largest URDF file accepted (bytes): 4 MiB (the shipped UR10e URDF is 8 KB).
+pub const MAX_URDF_BYTES: u64 = 4 << 20;
+/// Deepest element nesting accepted (`<robot>` is level 1; a URDF needs ~5).
+pub const MAX_URDF_DEPTH: usize = 64;
+/// Most elements accepted in one URDF.
+pub const MAX_URDF_ELEMENTS: usize = 100_000;
+
+/// Reads and parses a URDF file within the [bounds](self#bounds); errors name the file.
 pub fn read_robot(path: &Path) -> Result<Robot> {
-    let text = std::fs::read_to_string(path).map_err(|source| KinematicsError::Io {
+    use std::io::Read;
+    let io_err = |source| KinematicsError::Io {
         path: path.to_path_buf(),
         source,
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_URDF_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_err)?;
+    if bytes.len() as u64 > MAX_URDF_BYTES {
+        return Err(KinematicsError::Limit {
+            path: path.to_path_buf(),
+            message: format!("file larger than {MAX_URDF_BYTES} bytes (limit MAX_URDF_BYTES)"),
+        });
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+        KinematicsError::Xml {
+            path: path.to_path_buf(),
+            message: format!("line {line}: not UTF-8 text (byte {at})"),
+        }
     })?;
-    urdf_rs::read_from_string(&text).map_err(|e| {
-        let mut message = e.to_string();
-        if let Some(at) = crate::xml_check::locate_nesting_error(&text) {
+    parse_robot(&text, path)
+}
+
+/// The XML parser's `Parse error; Line: 151, Column: 238, Reason: Duplicate attribute` as
+/// `line 151, column 238: Duplicate attribute` (every other message as it is).
+fn xml_position_first(message: &str) -> String {
+    let parts: Vec<&str> = message.split("; ").collect();
+    if let [_, pos, ..] = parts[..]
+        && let Some((l, rest)) = pos.split_once(", Column: ")
+        && let Some(line) = l.strip_prefix("Line: ")
+        && let Some((col, reason)) = rest.split_once(", Reason: ")
+    {
+        return format!("line {line}, column {}: {reason}", col.trim());
+    }
+    message.to_string()
+}
+
+/// Parses URDF text within the [bounds](self#bounds); `path` is used in error messages only.
+pub fn parse_robot(text: &str, path: &Path) -> Result<Robot> {
+    if text.len() as u64 > MAX_URDF_BYTES {
+        return Err(KinematicsError::Limit {
+            path: path.to_path_buf(),
+            message: format!("text larger than {MAX_URDF_BYTES} bytes (limit MAX_URDF_BYTES)"),
+        });
+    }
+    if let Some(message) = crate::xml_check::check_bounds(text) {
+        return Err(KinematicsError::Limit {
+            path: path.to_path_buf(),
+            message,
+        });
+    }
+    urdf_rs::read_from_string(text).map_err(|e| {
+        let mut message = xml_position_first(&e.to_string());
+        if let Some(at) = crate::xml_check::locate_nesting_error(text) {
             message = format!("{message} ({at})");
         }
         KinematicsError::Xml {
@@ -257,4 +332,21 @@ fn element_from_joint(j: &Joint, path: &Path) -> Result<ChainElement> {
         axis,
         limit,
     })
+}
+
+#[cfg(test)]
+mod xml_message_tests {
+    use super::xml_position_first;
+
+    #[test]
+    fn the_parser_position_comes_first_in_lower_case() {
+        assert_eq!(
+            xml_position_first("Parse error; Line: 151, Column: 238, Reason: Duplicate attribute"),
+            "line 151, column 238: Duplicate attribute"
+        );
+        assert_eq!(
+            xml_position_first("missing field `name`"),
+            "missing field `name`"
+        );
+    }
 }

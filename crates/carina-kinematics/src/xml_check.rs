@@ -1,5 +1,104 @@
-//! A small tag-nesting scanner that locates XML errors (line, column, element) — the URDF
-//! parser reports improper nesting without a position.
+//! Small iterative XML scanners: one enforces the URDF bounds before the (recursive) URDF
+//! parser sees the text, one locates nesting errors (line, column, element) — the URDF parser
+//! reports improper nesting without a position. Neither recurses, whatever the input.
+
+use crate::urdf_load::{MAX_URDF_DEPTH, MAX_URDF_ELEMENTS};
+
+/// Line and column (1-based, columns in bytes) of byte offset `at`.
+fn line_col(text: &str, at: usize) -> (usize, usize) {
+    let before = &text.as_bytes()[..at.min(text.len())];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let col = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(at, |n| at - n - 1)
+        + 1;
+    (line, col)
+}
+
+/// End (exclusive) of the tag starting at `start` (`<…>`), skipping `>` inside quoted
+/// attribute values; `None` if the text ends first.
+fn tag_end(bytes: &[u8], start: usize) -> Option<usize> {
+    let mut quote = None;
+    for (i, &b) in bytes.iter().enumerate().skip(start + 1) {
+        match (quote, b) {
+            (None, b'"' | b'\'') => quote = Some(b),
+            (Some(q), _) if b == q => quote = None,
+            (None, b'>') => return Some(i + 1),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Which URDF bound `text` breaks, if any: a DTD (`<!DOCTYPE` with an internal subset, or any
+/// `<!ENTITY` declaration — the way to an entity-expansion bomb), element nesting deeper than
+/// [`MAX_URDF_DEPTH`], or more than [`MAX_URDF_ELEMENTS`] elements. The message names the
+/// limit and the line/column. One pass, no recursion, memory independent of the depth.
+pub(crate) fn check_bounds(text: &str) -> Option<String> {
+    let bytes = text.as_bytes();
+    let (mut depth, mut elements, mut i) = (0usize, 0usize, 0usize);
+    while let Some(off) = bytes[i..].iter().position(|&b| b == b'<') {
+        let start = i + off;
+        let rest = &bytes[start..];
+        let find = |pat: &[u8]| {
+            rest.windows(pat.len())
+                .position(|w| w == pat)
+                .map(|e| start + e + pat.len())
+        };
+        let next = if rest.starts_with(b"<!--") {
+            find(b"-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            find(b"]]>")
+        } else if rest.starts_with(b"<?") {
+            find(b"?>")
+        } else if rest.starts_with(b"<!") {
+            let (l, c) = line_col(text, start);
+            let decl: String = text[start..]
+                .chars()
+                .take(9)
+                .collect::<String>()
+                .to_ascii_uppercase();
+            let end = tag_end(bytes, start).unwrap_or(bytes.len());
+            if decl.starts_with("<!ENTITY") || bytes[start..end].contains(&b'[') {
+                return Some(format!(
+                    "line {l}, column {c}: document type definitions and entity declarations are not accepted in URDF (limit: no DTD, no `<!ENTITY`)"
+                ));
+            }
+            Some(end)
+        } else {
+            let end = tag_end(bytes, start)?;
+            let inner = &bytes[start + 1..end - 1];
+            if inner.first() == Some(&b'/') {
+                depth = depth.saturating_sub(1);
+            } else {
+                elements += 1;
+                if elements > MAX_URDF_ELEMENTS {
+                    let (l, c) = line_col(text, start);
+                    return Some(format!(
+                        "line {l}, column {c}: more than {MAX_URDF_ELEMENTS} elements (limit MAX_URDF_ELEMENTS)"
+                    ));
+                }
+                if inner.last() != Some(&b'/') {
+                    depth += 1;
+                    if depth > MAX_URDF_DEPTH {
+                        let (l, c) = line_col(text, start);
+                        return Some(format!(
+                            "line {l}, column {c}: elements nested deeper than {MAX_URDF_DEPTH} levels (limit MAX_URDF_DEPTH)"
+                        ));
+                    }
+                }
+            }
+            Some(end)
+        };
+        // An unterminated construct is left to the parser (and `locate_nesting_error`).
+        i = next?;
+        if i >= bytes.len() {
+            break;
+        }
+    }
+    None
+}
 
 /// Describes the first nesting problem in `text` (`line L, column C: …`), or `None` if the
 /// tags balance.
@@ -7,12 +106,7 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
     let bytes = text.as_bytes();
     let mut stack: Vec<(String, usize)> = Vec::new();
     let mut i = 0;
-    let pos = |at: usize| {
-        let before = &text[..at];
-        let line = before.matches('\n').count() + 1;
-        let col = before.rfind('\n').map_or(at, |n| at - n - 1) + 1;
-        (line, col)
-    };
+    let pos = |at: usize| line_col(text, at);
     while let Some(off) = text[i..].find('<') {
         let start = i + off;
         let rest = &text[start..];

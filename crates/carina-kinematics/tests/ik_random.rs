@@ -4,7 +4,7 @@
 mod common;
 
 use carina_core::pose::pose_distance;
-use carina_kinematics::{Arm, UrDh};
+use carina_kinematics::{ArmModel, UrDh};
 use common::*;
 
 struct Stats {
@@ -14,7 +14,7 @@ struct Stats {
     solution_counts: [usize; 9],
 }
 
-fn check_arm(arm: &Arm, seed: u64, samples: usize, tcp: bool) -> Stats {
+fn check_arm(arm: &ArmModel, seed: u64, samples: usize, tcp: bool) -> Stats {
     let mut rng = rng(seed);
     let mut st = Stats {
         max_pos_m: 0.0,

@@ -5,12 +5,12 @@
 mod common;
 
 use carina_core::pose::pose_distance;
-use carina_kinematics::{Arm, KinematicsError};
+use carina_kinematics::{ArmModel, KinematicsError};
 use common::*;
 use nalgebra::Vector3;
 use std::f64::consts::{FRAC_PI_2, PI};
 
-fn all_reproduce(arm: &Arm, q: &[f64; 6]) -> Vec<[f64; 6]> {
+fn all_reproduce(arm: &ArmModel, q: &[f64; 6]) -> Vec<[f64; 6]> {
     let pose = arm.fk_flange(q);
     let sols = arm.ik_all_near_flange(&pose, q);
     assert!(!sols.is_empty(), "no solution for {q:?}");

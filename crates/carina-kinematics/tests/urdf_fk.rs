@@ -48,7 +48,7 @@ fn dh_fk(d: [f64; 6], a: [f64; 6], q: &[f64; 6]) -> Matrix4<f64> {
     })
 }
 
-fn compare(arm: &carina_kinematics::Arm, d: [f64; 6], a: [f64; 6], seed: u64) -> f64 {
+fn compare(arm: &carina_kinematics::ArmModel, d: [f64; 6], a: [f64; 6], seed: u64) -> f64 {
     let mut rng = rng(seed);
     let mut worst: f64 = 0.0;
     for _ in 0..10_000 {
@@ -100,9 +100,13 @@ fn dh_parameters_are_read_from_the_urdf() {
     assert_eq!(l.max_effort_nm, vec![330.0, 330.0, 150.0, 54.0, 54.0, 54.0]);
     assert!((l.max_acceleration_rad_per_s2[5] - 2.0 * std::f64::consts::PI).abs() < 1e-12);
     // Loading up to tool0 folds the fixed joint into the flange offset.
-    let to_tool0 =
-        carina_kinematics::Arm::load(urdf_dir().join("ur10e.urdf"), "base_link", "tool0", None)
-            .unwrap();
+    let to_tool0 = carina_kinematics::ArmModel::load(
+        urdf_dir().join("ur10e.urdf"),
+        "base_link",
+        "tool0",
+        None,
+    )
+    .unwrap();
     assert_eq!(to_tool0.dh(), UrDh::UR10E);
 }
 
@@ -141,8 +145,8 @@ fn camera_optical_frame_looks_along_the_flange_axis() {
     let flange_from_cam = load_fixed_transform(&path, "flange", "camera_optical").unwrap();
     assert!((flange_from_cam.translation.vector - Vector3::new(-0.045, 0.0, 0.096)).norm() < 1e-12);
     assert!(flange_from_cam.rotation.angle() < 1e-12);
-    let arm =
-        carina_kinematics::Arm::ur5_from_urdf(urdf_dir().join("ur5.urdf"), Some(&path)).unwrap();
+    let arm = carina_kinematics::ArmModel::ur5_from_urdf(urdf_dir().join("ur5.urdf"), Some(&path))
+        .unwrap();
     assert_eq!(arm.flange_from_tcp(), flange_from_cam);
 }
 

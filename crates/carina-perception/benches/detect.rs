@@ -15,11 +15,10 @@ use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
 use carina_perception::{BASELINE_MODEL, DEFAULT_MODEL, Detector};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
 fn bench(c: &mut Criterion) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = carina_core::fixtures::workspace_root();
     let ort = find_onnxruntime(&root).unwrap_or_else(|e| panic!("{e}"));
     let small: Vec<RgbdFrame> = common::load(&root.join("datasets/synthetic_small"))
         .unwrap()

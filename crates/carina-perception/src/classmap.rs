@@ -4,22 +4,24 @@
 use crate::{PerceptionError, Result};
 use carina_core::{Box2, DetectionClass, LabeledBox, Mask};
 
-/// Class ids of the model output (and of the synthetic datasets' label PNGs).
+/// Class ids of the model output (and of the synthetic datasets' label PNGs): the ids of
+/// [`carina_core::LabelClass`].
 pub mod class_id {
+    use carina_core::LabelClass;
     /// Background (plate, felt, chicken base).
-    pub const BACKGROUND: u8 = 0;
+    pub const BACKGROUND: u8 = LabelClass::Background.id();
     /// Trachea.
-    pub const TRACHEA: u8 = 1;
+    pub const TRACHEA: u8 = LabelClass::Trachea.id();
     /// Tumor (not charred).
-    pub const TUMOR: u8 = 2;
+    pub const TUMOR: u8 = LabelClass::Tumor.id();
     /// Char from electrocautery (neither trachea nor tumor).
-    pub const CHAR: u8 = 3;
+    pub const CHAR: u8 = LabelClass::Char.id();
     /// Gripper jaws.
-    pub const GRIPPER: u8 = 4;
+    pub const GRIPPER: u8 = LabelClass::Gripper.id();
     /// Cautery tool.
-    pub const TOOL: u8 = 5;
+    pub const TOOL: u8 = LabelClass::Tool.id();
     /// Number of classes.
-    pub const COUNT: usize = 6;
+    pub const COUNT: usize = carina_core::label::LABEL_CLASS_COUNT;
 }
 
 /// A component smaller than this fraction of the image is never a detection.

@@ -17,14 +17,7 @@ impl Segmenter for Fixed {
 }
 
 fn frame() -> RgbdFrame {
-    let k = CameraIntrinsics {
-        width_px: 4,
-        height_px: 4,
-        fx_px: 100.0,
-        fy_px: 100.0,
-        cx_px: 1.5,
-        cy_px: 1.5,
-    };
+    let k = CameraIntrinsics::centered(4, 4, 100.0);
     let mut depth = vec![0.5f32; 16];
     depth[15] = f32::NAN;
     RgbdFrame::new(vec![[9; 3]; 16], depth, k, Pose::identity(), 0.0).unwrap()

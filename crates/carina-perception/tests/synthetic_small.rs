@@ -11,7 +11,7 @@ use carina_perception::{
 mod common;
 
 use common::{Sample, load, upsample2};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Measured on this set when the model was trained (models/README.md) minus a margin of 0.03.
@@ -22,7 +22,7 @@ const MIN_MEAN_TUMOR_IOU: f64 = 0.724; // measured 0.754
 const MIN_BOX_IOU: f64 = 0.35;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    carina_core::fixtures::workspace_root()
 }
 
 fn class_mask(s: &Sample, id: u8) -> Result<Mask> {

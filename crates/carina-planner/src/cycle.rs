@@ -3,7 +3,7 @@
 use crate::tool::trachea_from_tool_rotation;
 use crate::{PlannedPath, PlannerError, Result};
 use carina_core::{Pose, Trajectory};
-use carina_kinematics::{Arm, CartesianLineSpec, KinematicsError, joint_trajectory};
+use carina_kinematics::{ArmModel, CartesianLineSpec, KinematicsError, joint_trajectory};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Height of the approach point above the path start/end (m).
@@ -22,7 +22,7 @@ const CHAIN_TOL_RAD: f64 = 1e-6;
 #[derive(Debug, Clone, Copy)]
 pub struct CellModel<'a> {
     /// UR10e kinematics with the cautery tool (tcp = electrode tip).
-    pub arm: &'a Arm,
+    pub arm: &'a ArmModel,
     /// Estimated `world_from_ur10e_base`.
     pub world_from_base: Pose,
     /// `world_from_trachea` (the tissue pose).

@@ -14,15 +14,8 @@ pub enum PlannerError {
         min: usize,
     },
     /// A caller-supplied value is invalid; `field` names it.
-    #[error("{context}: field `{field}`: {message}")]
-    Invalid {
-        /// Where the value came from (a function name).
-        context: String,
-        /// The offending field or argument.
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] carina_core::error::Invalid),
     /// A cut lies outside the (x, y) domain of the fitted surface.
     #[error(
         "cut {index} at x = {x_m:.4} m lies outside the fitted surface's x domain [{lo_m:.4}, {hi_m:.4}] m"
@@ -75,19 +68,6 @@ pub enum PlannerError {
 pub type Result<T> = std::result::Result<T, PlannerError>;
 
 impl PlannerError {
-    /// Shorthand for a [`PlannerError::Invalid`] error.
-    pub fn invalid(
-        context: impl Into<String>,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self::Invalid {
-            context: context.into(),
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-
     /// Wraps a kinematics error with the motion it belongs to.
     pub fn motion(stage: impl Into<String>, source: carina_kinematics::KinematicsError) -> Self {
         Self::Motion {
@@ -96,3 +76,5 @@ impl PlannerError {
         }
     }
 }
+
+carina_core::impl_invalid!(PlannerError);

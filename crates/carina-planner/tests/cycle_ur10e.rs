@@ -8,7 +8,7 @@ mod common;
 use carina_core::Trajectory;
 use carina_core::nalgebra::{Point3, Vector3};
 use carina_core::scene::Scene;
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use carina_planner::{
     CellModel, CutSchedule, PlannedPath, plan_cycle, plan_path_on, to_cut_path,
     trachea_from_tool_rotation,
@@ -38,10 +38,10 @@ fn distance_to_polyline(p: &Point3<f64>, line: &[Point3<f64>]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn cell_and_path() -> (Scene, Arm, PlannedPath) {
+fn cell_and_path() -> (Scene, ArmModel, PlannedPath) {
     let root = repo_root();
     let scene = Scene::load(root.join("scenes/model_1.toml")).unwrap();
-    let arm = Arm::ur10e_from_urdf(
+    let arm = ArmModel::ur10e_from_urdf(
         root.join("urdf/ur10e.urdf"),
         Some(&root.join("urdf/cautery_tool.urdf")),
     )

@@ -7,11 +7,10 @@ use carina_core::scene::Scene;
 use carina_kinematics::joint_trajectory;
 use carina_sim::{ArmId, SimCell};
 use criterion::{Criterion, criterion_group, criterion_main};
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 fn cell() -> SimCell {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml");
+    let p = carina_core::fixtures::scene_path("model_1");
     let scene = Scene::load(&p).unwrap();
     let mut cell = SimCell::from_scene(&scene).unwrap();
     for id in [ArmId::Ur10e, ArmId::Ur5] {

@@ -5,13 +5,19 @@ use crate::camera::SimCamera;
 use crate::cell::{ArmId, Calibration, SimCell, SimOptions};
 use crate::hal::{SharedCell, SimArm, SimCautery, SimClock, SimGripper, lock};
 use carina_core::scene::Scene;
-use carina_hal::guard::{JointLimitGuard, WorkspaceBox, WorkspaceGuard};
-use carina_kinematics::Arm as KinArm;
+use carina_hal::guard::{self, CutSpeedLimit, GuardLimits, WorkspaceBox};
+use carina_hal::{Arm, Cautery};
+use carina_kinematics::ArmModel;
 use std::sync::{Arc, Mutex};
 
-/// An arm behind the hal guards: joint limits outside, workspace (and for the UR10e a tool
-/// speed cap) inside.
-pub type GuardedArm = JointLimitGuard<WorkspaceGuard<SimArm, KinArm>>;
+/// An arm behind hal's guard stack, in the UR cell's order: joint limits outside, then the
+/// workspace box (and for the UR10e a tool speed cap), then the cut speed while the cautery
+/// is on.
+pub type GuardedArm = guard::GuardedArm<SimArm, ArmModel>;
+
+/// The default cut speed cap: this much above the scene's cut speed (the UR cell's
+/// example caps 2 mm/s at 2.1 mm/s).
+pub const CUT_SPEED_CAP_FACTOR: f64 = 1.05;
 
 /// Backend-level settings that are not in the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,6 +30,9 @@ pub struct BackendOptions {
     pub workspace: Option<WorkspaceBox>,
     /// The UR10e tool speed cap (m/s).
     pub ur10e_max_tool_speed_m_per_s: f64,
+    /// The tool speed cap of both arms while the cautery is on (m/s); `None`:
+    /// [`CUT_SPEED_CAP_FACTOR`] × the scene's `cautery.speed_m_per_s`.
+    pub max_cut_speed_m_per_s: Option<f64>,
 }
 
 impl Default for BackendOptions {
@@ -32,6 +41,7 @@ impl Default for BackendOptions {
             sim: SimOptions::default(),
             workspace: None,
             ur10e_max_tool_speed_m_per_s: 0.5,
+            max_cut_speed_m_per_s: None,
         }
     }
 }
@@ -71,21 +81,31 @@ impl SimBackend {
         let k10 = cell.kinematics(ArmId::Ur10e).clone();
         let k5 = cell.kinematics(ArmId::Ur5).clone();
         let cell: SharedCell = Arc::new(Mutex::new(cell));
-        let ur10e = JointLimitGuard::new(
-            WorkspaceGuard::new(
-                SimArm::new(cell.clone(), ArmId::Ur10e),
-                k10,
-                calib.world_from_ur10e_base,
+        let cautery: Arc<dyn Cautery> = Arc::new(SimCautery::new(cell.clone()));
+        let cut_speed = Some(CutSpeedLimit {
+            cautery,
+            max_cut_speed_m_per_s: options
+                .max_cut_speed_m_per_s
+                .unwrap_or(CUT_SPEED_CAP_FACTOR * scene.cautery.speed_m_per_s),
+        });
+        let arm = |id: ArmId, kinematics: ArmModel, world_from_base, tool_speed| {
+            let arm = SimArm::new(cell.clone(), id);
+            let limits = GuardLimits {
+                joints: arm.joint_limits(),
+                world_from_base,
                 workspace,
-            )
-            .with_max_tool_speed(options.ur10e_max_tool_speed_m_per_s),
+                max_tool_speed_m_per_s: tool_speed,
+                cut_speed: cut_speed.clone(),
+            };
+            guard::guard_arm(arm, kinematics, limits)
+        };
+        let ur10e = arm(
+            ArmId::Ur10e,
+            k10,
+            calib.world_from_ur10e_base,
+            Some(options.ur10e_max_tool_speed_m_per_s),
         );
-        let ur5 = JointLimitGuard::new(WorkspaceGuard::new(
-            SimArm::new(cell.clone(), ArmId::Ur5),
-            k5,
-            calib.world_from_ur5_base,
-            workspace,
-        ));
+        let ur5 = arm(ArmId::Ur5, k5, calib.world_from_ur5_base, None);
         Ok(SimBackend {
             cautery: SimCautery::new(cell.clone()),
             gripper: SimGripper::new(cell.clone()),

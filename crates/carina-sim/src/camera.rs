@@ -67,29 +67,37 @@ pub fn render_cell(cell: &mut SimCell, threads: usize) -> Result<SyntheticFrame>
             .add_primitive(p, &format!("cautery tool {i}"))
             .map_err(backend)?;
     }
-    let scene = cell.scene().clone();
+    let (camera, seed) = (&cell.scene().camera, cell.scene().seed);
     let view = CameraView {
-        intrinsics: zivid::intrinsics(scene.camera.resolution),
+        intrinsics: zivid::intrinsics(camera.resolution),
         world_from_camera: cell.actual_world_from_camera(),
     };
-    let sensor = SensorModel::from_config(&scene.camera);
+    let sensor = SensorModel::from_config(camera);
     let index = cell.next_capture_index();
     let opts = RenderOptions {
         threads,
-        seed: scene.seed ^ 0xCA3E_0000_0000_0000 ^ index,
+        seed: seed ^ 0xCA3E_0000_0000_0000 ^ index,
     };
     carina_camera::render(&world, &view, &sensor, &opts).map_err(backend)
 }
 
 impl SimCamera {
     /// A capture, as [`RgbdCamera::capture`] returns it, with the ground-truth label image of
-    /// the same render (row-major class ids, see `carina_camera::surface`). The labels are for
+    /// the same render (row-major class ids, see `carina_core::label`). The labels are for
     /// checking the workflow in simulation; the workflow itself never sees them.
     pub fn capture_with_labels(&self) -> Result<(RgbdFrame, Vec<u8>)> {
         let mut cell = lock(&self.cell);
         let frame = render_cell(&mut cell, self.threads)?;
         let estimate = cell.estimated_world_from_camera();
-        let rgbd = frame.to_rgbd(estimate, cell.time_s()).map_err(backend)?;
+        // The frame's buffers move into the capture (no copies of colour or depth).
+        let rgbd = RgbdFrame::new(
+            frame.color,
+            frame.depth_m,
+            frame.intrinsics,
+            estimate,
+            cell.time_s(),
+        )
+        .map_err(backend)?;
         Ok((rgbd, frame.label))
     }
 }

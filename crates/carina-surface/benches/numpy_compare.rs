@@ -56,7 +56,7 @@ fn python() -> PathBuf {
     if let Ok(p) = std::env::var("CARINA_PYTHON") {
         return PathBuf::from(p);
     }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python")
+    carina_core::fixtures::workspace_root().join(".venv/bin/python")
 }
 
 fn main() {

@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let mut scenes: Vec<PathBuf> = args.map(PathBuf::from).collect();
     if scenes.is_empty() {
-        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+        let root = carina_core::fixtures::workspace_root().join("scenes");
         scenes = (1..=5)
             .map(|k| root.join(format!("model_{k}.toml")))
             .collect();

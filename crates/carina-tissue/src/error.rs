@@ -9,15 +9,8 @@ pub enum TissueError {
     #[error(transparent)]
     Core(#[from] carina_core::CoreError),
     /// An argument is out of its valid range; `field` names it.
-    #[error("{context}: field `{field}`: {message}")]
-    Invalid {
-        /// Where the value came from (a function or type name).
-        context: String,
-        /// The offending field or argument.
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] carina_core::error::Invalid),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -39,17 +32,4 @@ pub enum TissueError {
 /// Result alias of `carina-tissue`.
 pub type Result<T> = std::result::Result<T, TissueError>;
 
-impl TissueError {
-    /// Shorthand for an [`TissueError::Invalid`] error.
-    pub fn invalid(
-        context: impl Into<String>,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self::Invalid {
-            context: context.into(),
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-}
+carina_core::impl_invalid!(TissueError);

@@ -59,12 +59,37 @@ pub(crate) fn anchored_mask(
     let mut seen = vec![false; grid.len()];
     let mut stack: Vec<usize> = Vec::new();
     let vox = grid.voxels();
-    for (n, v) in vox.iter().enumerate() {
-        if v.material().is_tissue() && v.origin().is_healthy() {
-            let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
-            if region(i, j, k) {
-                seen[n] = true;
-                stack.push(n);
+    // The anchors are marked first; only the tissue they do not cover needs a flood: it
+    // starts from the unmarked tissue voxels next to an anchor (the set reached is the same
+    // as flooding from every anchor, without stacking millions of them).
+    for k in 0..nz {
+        for j in 0..ny {
+            let row = (k * ny + j) * nx;
+            for (i, v) in vox[row..row + nx].iter().enumerate() {
+                if v.material().is_tissue() && v.origin().is_healthy() && region(i, j, k) {
+                    seen[row + i] = true;
+                }
+            }
+        }
+    }
+    for k in 0..nz {
+        for j in 0..ny {
+            let row = (k * ny + j) * nx;
+            for i in 0..nx {
+                let n = row + i;
+                if seen[n] || !vox[n].material().is_tissue() {
+                    continue;
+                }
+                let touches = (i > 0 && seen[n - 1])
+                    || (i + 1 < nx && seen[n + 1])
+                    || (j > 0 && seen[n - nx])
+                    || (j + 1 < ny && seen[n + nx])
+                    || (k > 0 && seen[n - plane])
+                    || (k + 1 < nz && seen[n + plane]);
+                if touches && region(i, j, k) {
+                    seen[n] = true;
+                    stack.push(n);
+                }
             }
         }
     }
@@ -287,4 +312,89 @@ impl TissueModel {
 pub(crate) fn lattice_offset(main: &VoxelGrid, sub: &VoxelGrid) -> [usize; 3] {
     let d = (sub.origin_m() - main.origin_m()) / main.voxel_size_m();
     [d.x, d.y, d.z].map(|c| c.round().max(0.0) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Voxel;
+
+    /// The flood from every anchor at once (the reference).
+    fn anchored_reference(
+        grid: &VoxelGrid,
+        region: impl Fn(usize, usize, usize) -> bool,
+    ) -> Vec<bool> {
+        let [nx, ny, nz] = grid.dims();
+        let plane = nx * ny;
+        let vox = grid.voxels();
+        let mut seen = vec![false; grid.len()];
+        let mut stack = Vec::new();
+        for (n, v) in vox.iter().enumerate() {
+            if v.material().is_tissue()
+                && v.origin().is_healthy()
+                && region(n % nx, (n / nx) % ny, n / plane)
+            {
+                seen[n] = true;
+                stack.push(n);
+            }
+        }
+        while let Some(n) = stack.pop() {
+            let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
+            let mut near = Vec::new();
+            if i > 0 {
+                near.push((n - 1, i - 1, j, k));
+            }
+            if i + 1 < nx {
+                near.push((n + 1, i + 1, j, k));
+            }
+            if j > 0 {
+                near.push((n - nx, i, j - 1, k));
+            }
+            if j + 1 < ny {
+                near.push((n + nx, i, j + 1, k));
+            }
+            if k > 0 {
+                near.push((n - plane, i, j, k - 1));
+            }
+            if k + 1 < nz {
+                near.push((n + plane, i, j, k + 1));
+            }
+            for (m, a, b, c) in near {
+                if !seen[m] && vox[m].material().is_tissue() && region(a, b, c) {
+                    seen[m] = true;
+                    stack.push(m);
+                }
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn anchored_mask_matches_the_flood_from_every_anchor() {
+        let mut state = 99u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for case in 0..6 {
+            let mut g = VoxelGrid::new([23, 17, 11], nalgebra::Point3::origin(), 1.0);
+            for v in g.voxels_mut() {
+                *v = match rnd() % 6 {
+                    0 | 1 => Voxel::AIR,
+                    2 => Voxel::pristine(Material::Base),
+                    3 => Voxel::pristine(Material::Trachea).with_material(Material::Char),
+                    _ => Voxel::pristine(Material::Tumor),
+                };
+            }
+            let cut = case * 3;
+            let side = move |i: usize, j: usize, _k: usize| i + j > cut;
+            assert_eq!(anchored_mask(&g, side), anchored_reference(&g, side));
+            assert_eq!(
+                anchored_mask(&g, |_, _, _| true),
+                anchored_reference(&g, |_, _, _| true)
+            );
+        }
+    }
 }

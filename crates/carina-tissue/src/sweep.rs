@@ -75,6 +75,67 @@ impl Sweep {
     }
 }
 
+/// A slab `{p : lo ≤ p·u ≤ hi}` (unit `u`) holding every point within some radius of a
+/// sweep.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slab {
+    u: Vector3<f64>,
+    lo: f64,
+    hi: f64,
+}
+
+impl Sweep {
+    /// Slabs that together hold every point within `r` of the parallelogram: for any unit
+    /// `u`, such a point's projection lies within `r` of the corners' projections. Directions:
+    /// the electrode, the tip motion, the normal of the parallelogram and the in-plane
+    /// perpendicular of the electrode (those that are defined).
+    pub(crate) fn slabs(&self, r: f64) -> Vec<Slab> {
+        let corners = self.corners();
+        let n2 = self.n.cross(&self.e2);
+        [self.e2, self.e1, self.n, n2]
+            .iter()
+            .filter_map(|v| v.try_normalize(1e-30))
+            .map(|u| {
+                let (lo, hi) = corners
+                    .iter()
+                    .map(|c| c.dot(&u))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                        (a.min(p), b.max(p))
+                    });
+                Slab {
+                    u,
+                    lo: lo - r,
+                    hi: hi + r,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The x interval of the line `(x, y, z)` inside every slab; `None` when empty.
+#[inline]
+fn row_interval(slabs: &[Slab], y: f64, z: f64) -> Option<(f64, f64)> {
+    let (mut x0, mut x1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for sl in slabs {
+        let rest = y * sl.u.y + z * sl.u.z;
+        if sl.u.x.abs() > 1e-9 {
+            let a = (sl.lo - rest) / sl.u.x;
+            let b = (sl.hi - rest) / sl.u.x;
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            x0 = x0.max(a);
+            x1 = x1.min(b);
+        } else {
+            // Nearly perpendicular to the row: the slab holds the whole row or none of it
+            // (the x term is at most 1e-9·|x|, far below the slab's slack).
+            let reach = sl.u.x.abs() * 1.0;
+            if rest + reach < sl.lo || rest - reach > sl.hi {
+                return None;
+            }
+        }
+    }
+    (x0 <= x1).then_some((x0, x1))
+}
+
 /// Vaporizes tissue within `kerf_r` of the sweep and chars tissue within `char_r`; returns
 /// (removed voxels by origin material, newly charred voxels).
 pub(crate) fn sweep_grid(
@@ -108,13 +169,25 @@ pub(crate) fn sweep_grid(
         hi[a] = (h as usize).min(dims[a] - 1);
     }
     let (kr2, cr2) = (kerf_r * kerf_r, char_r * char_r);
+    let slabs = sweep.slabs(char_r + 1e-3 * s + 1e-12);
     let data = grid.voxels_mut();
     for k in lo[2]..=hi[2] {
         let z = origin.z + (k as f64 + 0.5) * s;
         for j in lo[1]..=hi[1] {
             let y = origin.y + (j as f64 + 0.5) * s;
             let row = nx * (j + ny * k);
-            for i in lo[0]..=hi[0] {
+            // Only the voxels of this row inside every slab can be within `char_r` (one voxel
+            // of slack either side); the others would fail both tests below.
+            let Some((x0, x1)) = row_interval(&slabs, y, z) else {
+                continue;
+            };
+            let fi = |x: f64| ((x - origin.x) / s - 0.5).clamp(-2.0, dims[0] as f64 + 2.0);
+            let i0 = (fi(x0).floor() - 1.0).max(lo[0] as f64) as usize;
+            let i1 = (fi(x1).ceil() + 1.0).min(hi[0] as f64);
+            if i1 < i0 as f64 {
+                continue;
+            }
+            for i in i0..=i1 as usize {
                 let v = data[row + i];
                 let m = v.material();
                 if m == Material::Air {
@@ -138,6 +211,90 @@ pub(crate) fn sweep_grid(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::material::Voxel;
+    use nalgebra::Point3;
+
+    /// The loop over the whole bounding box, without the slab culling (the reference).
+    fn sweep_grid_reference(
+        grid: &mut VoxelGrid,
+        sweep: &Sweep,
+        kerf_r: f64,
+        char_r: f64,
+    ) -> ([u64; 5], u64) {
+        let mut removed = [0u64; 5];
+        let mut charred = 0u64;
+        let dims = grid.dims();
+        let (kr2, cr2) = (kerf_r * kerf_r, char_r * char_r);
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let v = grid.voxel(i, j, k).unwrap();
+                    let m = v.material();
+                    if m == Material::Air {
+                        continue;
+                    }
+                    let p = grid.center_of(i, j, k).coords;
+                    let d2 = sweep.dist2(&p);
+                    if d2 <= kr2 {
+                        removed[v.origin() as usize] += 1;
+                        grid.set_voxel(i, j, k, v.with_material(Material::Air));
+                    } else if d2 <= cr2 && m != Material::Char {
+                        charred += 1;
+                        grid.set_voxel(i, j, k, v.with_material(Material::Char));
+                    }
+                }
+            }
+        }
+        (removed, charred)
+    }
+
+    #[test]
+    fn slab_culled_sweeps_match_the_full_box() {
+        let mut state = 777u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let s = 0.00025;
+        let mut a = VoxelGrid::new([48, 40, 36], Point3::new(-0.006, -0.005, -0.0045), s);
+        for (n, v) in a.voxels_mut().iter_mut().enumerate() {
+            let m = [Material::Base, Material::Trachea, Material::Tumor][n % 7 % 3];
+            *v = Voxel::pristine(m);
+        }
+        let mut b = a.clone();
+        let mut total = 0;
+        for case in 0..60 {
+            let o = Vector3::new(
+                (rnd() - 0.5) * 0.01,
+                (rnd() - 0.5) * 0.008,
+                (rnd() - 0.5) * 0.008,
+            );
+            // Tip motions from none to a few voxels, electrodes of any direction.
+            let e1 = if case % 10 == 0 {
+                Vector3::zeros()
+            } else {
+                Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * (0.0012 * rnd())
+            };
+            let mut e2 = Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            if case % 7 == 0 {
+                e2 = Vector3::new(0.0, 0.0, 1.0);
+            }
+            if case % 11 == 0 {
+                e2 = Vector3::new(1.0, 0.0, 0.0);
+            }
+            let e2 = e2.normalize() * 0.005;
+            let sw = Sweep::new(o, e1, e2);
+            let (kr, cr) = (0.0004 + 0.001 * rnd(), 0.0016 + 0.0005 * rnd());
+            let got = sweep_grid(&mut a, &sw, kr, cr);
+            let want = sweep_grid_reference(&mut b, &sw, kr, cr);
+            assert_eq!(got, want, "case {case}");
+            assert!(a == b, "case {case}");
+            total += got.0.iter().sum::<u64>() + got.1;
+        }
+        assert!(total > 10_000, "{total}");
+    }
 
     #[test]
     fn parallelogram_distance_matches_brute_force() {

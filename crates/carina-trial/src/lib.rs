@@ -14,8 +14,10 @@
 //! one report format ([`carina_workflow::report`]). The binary only parses arguments and
 //! prints.
 
+pub mod check;
 pub mod error;
 pub mod sim;
+pub mod study;
 pub mod ur;
 
 pub use error::{Result, TrialError};
@@ -49,22 +51,26 @@ pub struct TrialOptions {
     pub supervisor: Option<SupervisorPolicy>,
     /// Write every capture (always on for the UR backend).
     pub captures: bool,
+    /// Write the rerun recording `recording.rrd` ([`carina_viz`]) into the output folder.
+    pub record: bool,
     /// The perception.
     pub perception: PerceptionChoice,
     /// Print nothing while running (studies run many trials at once).
     pub quiet: bool,
+    /// Raised (by a signal handler) to stop the run safely: the cautery goes off, the arm
+    /// stops, and the completed cycles are written, marked interrupted.
+    pub interrupt: carina_hal::Interrupt,
 }
 
 /// The workspace root this crate was built from (for the shipped model and the project venv).
 fn build_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    carina_core::fixtures::workspace_root()
 }
 
-/// Loads the perception model and ONNX Runtime. The model is `model`, else the shipped one
-/// under the current folder, else under the build's workspace; the runtime is found by
-/// `find_onnxruntime` from the current folder, then from the build's workspace.
-pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)> {
-    let model_path = match model {
+/// The perception model a trial loads: `model`, else the shipped one under the current folder,
+/// else under the build's workspace.
+pub fn model_path(model: Option<&Path>) -> PathBuf {
+    match model {
         Some(m) => m.to_path_buf(),
         None => {
             let here = PathBuf::from(DEFAULT_MODEL);
@@ -74,7 +80,13 @@ pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)
                 build_root().join(DEFAULT_MODEL)
             }
         }
-    };
+    }
+}
+
+/// Loads the perception model ([`model_path`]) and ONNX Runtime, found by `find_onnxruntime`
+/// from the current folder, then from the build's workspace.
+pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)> {
+    let model_path = model_path(model);
     let cwd = std::env::current_dir().map_err(|source| TrialError::Io {
         path: ".".into(),
         source,
@@ -106,6 +118,44 @@ pub struct TrialOutcome {
     pub completed: bool,
     /// How it ended, when it did not complete.
     pub ended: carina_workflow::Ended,
-    /// A write error of an observer (captures), reported after the results were written.
+    /// A write error of an observer (captures, recording), reported after the results were
+    /// written.
     pub observer_error: Option<String>,
+}
+
+/// The observers' write errors as one line (`None` when there is none).
+fn observer_errors(errors: impl IntoIterator<Item = Option<String>>) -> Option<String> {
+    let all: Vec<String> = errors.into_iter().flatten().collect();
+    (!all.is_empty()).then(|| all.join("; "))
+}
+
+/// Runs `f`, catching a panic as its message. The runners wrap the workflow in it: a panic in a
+/// stage then ends the run `Faulted` with the completed cycles kept (the cautery switched off
+/// and the arm stopped by the runner), instead of tearing down the process with nothing
+/// written.
+fn catch_panic<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .map_err(|p| carina_workflow::panic_message(&*p))
+}
+
+/// The report of a workflow run that returned `result`: its own, or — after a panic — the
+/// keeper's record of the completed cycles, once the cautery is off and the arm stopped.
+fn report_of(
+    result: std::result::Result<carina_workflow::Result<carina_workflow::Report>, String>,
+    keeper: &carina_workflow::RecordKeeper,
+    dev: &carina_workflow::Devices<'_>,
+) -> Result<carina_workflow::Report> {
+    match result {
+        Ok(r) => Ok(r?),
+        Err(message) => {
+            let stop = carina_hal::safety::stop_all(dev.cautery, &[dev.arm]);
+            let mut report = keeper.report_after_panic(&message);
+            if let (Err(e), carina_workflow::Ended::Faulted { error, .. }) =
+                (stop, &mut report.ended)
+            {
+                error.push_str(&format!("; stopping also failed: {e}"));
+            }
+            Ok(report)
+        }
+    }
 }

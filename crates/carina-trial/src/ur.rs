@@ -5,14 +5,14 @@
 use crate::{PerceptionChoice, Result, TrialError, TrialOptions, TrialOutcome, create_out};
 use carina_core::scene::SupervisorPolicy;
 use carina_hal::{Arm, Cautery, TerminalSupervisor};
-use carina_kinematics::Arm as KinArm;
+use carina_kinematics::ArmModel;
 use carina_planner::CellModel;
 use carina_ur::WallClock;
 use carina_ur::cell::UrCell;
 use carina_ur::config::CellConfig;
 use carina_workflow::{
-    CaptureWriter, Devices, Observers, Perception, ProcedureConfig, Progress, WorkflowSummary,
-    write_cycles_csv, write_json,
+    CaptureWriter, Devices, Observers, Perception, ProcedureConfig, Progress, RecordKeeper,
+    WorkflowSummary, write_cycles_csv, write_json,
 };
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -68,7 +68,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         .unwrap_or_else(|| PathBuf::from("sim_results").join("trial_ur"));
     create_out(&out)?;
     let (perception, model_path) = crate::load_perception(model_file)?;
-    let mut arm = KinArm::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))?;
+    let mut arm = ArmModel::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))?;
     // Plan within the cell's joint-speed cap, so the host guards accept every motion.
     let capped =
         carina_hal::guard::capped(arm.limits().clone(), cfg.safety.max_joint_speed_rad_per_s);
@@ -83,7 +83,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
             ))
         })?;
     arm.set_velocity_limits(v)?;
-    let ur5 = KinArm::ur5_from_urdf(&proc.ur5_urdf, None)?;
+    let ur5 = ArmModel::ur5_from_urdf(&proc.ur5_urdf, None)?;
 
     eprintln!("[1/3] connecting to the UR10e and the UR5 ...");
     let cell = UrCell::connect(&cfg, Arc::new(arm.clone()), Arc::new(ur5))?;
@@ -118,26 +118,34 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         gripper: &*cell.gripper,
         clock: &clock,
         supervisor: &supervisor,
+        interrupt: &opts.interrupt,
     };
     let mut progress = Progress { cuts: planner.cuts };
     // Nothing a decision was based on is lost: every capture is kept.
     let mut captures = CaptureWriter::new(&out, true);
-    let mut observers = Observers::new().with(&mut progress).with(&mut captures);
+    let mut keeper = RecordKeeper::default();
+    let mut observers = Observers::new()
+        .with(&mut keeper)
+        .with(&mut progress)
+        .with(&mut captures);
     eprintln!(
         "[2/3] running the workflow: {} cuts; every segmentation and cut is asked on this terminal ...",
         planner.cuts
     );
-    let report = carina_workflow::run(
-        dev,
-        Perception {
-            detector: &perception,
-            segmenter: &perception,
-        },
-        &model,
-        &pcfg,
-        &mut observers,
-    )?;
+    let result = crate::catch_panic(|| {
+        carina_workflow::run(
+            dev,
+            Perception {
+                detector: &perception,
+                segmenter: &perception,
+            },
+            &model,
+            &pcfg,
+            &mut observers,
+        )
+    });
     drop(observers);
+    let report = crate::report_of(result, &keeper, &dev)?;
     // Whatever happened, leave the cautery off and the arm still.
     let _ = carina_hal::safety::stop_all(&*cell.cautery, &[&cell.ur10e as &dyn Arm]);
 

@@ -9,7 +9,7 @@
 //! `--seconds` (bounded, so a forgotten process ends by itself).
 
 use anyhow::{Context, bail};
-use carina_ur::config::{DigitalOutput, OutputKind};
+use carina_ur::digital_out::{DigitalOutput, OutputKind};
 use carina_ur::fake::{FakeConfig, FakeController};
 use carina_ur::script::{ProgramParams, control_program};
 use std::io::Write;
@@ -37,8 +37,8 @@ fn main() -> anyhow::Result<()> {
     if !ip.is_loopback() {
         bail!("the fake controller binds loopback addresses only");
     }
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let kin = carina_kinematics::Arm::ur10e_from_urdf(
+    let root = carina_core::fixtures::workspace_root();
+    let kin = carina_kinematics::ArmModel::ur10e_from_urdf(
         root.join("urdf/ur10e.urdf"),
         Some(&root.join("urdf/cautery_tool.urdf")),
     )?;
@@ -60,9 +60,7 @@ fn main() -> anyhow::Result<()> {
         rtde_port: 30004,
         dashboard_port: 29999,
         script_port: 30002,
-        initial_q: home,
-        kinematics: Some(Arc::new(kin)),
-        ..FakeConfig::default()
+        ..FakeConfig::for_arm(Arc::new(kin), home)
     })?;
     let fmt = |v: &[f64]| {
         v.iter()
@@ -76,7 +74,7 @@ fn main() -> anyhow::Result<()> {
     while Instant::now() < end {
         std::thread::sleep(Duration::from_millis(50));
     }
-    let log = fake.with_sim(|s| s.log.clone());
+    let log = fake.with_model(|s| s.log.clone());
     for l in log {
         eprintln!("fake: {l}");
     }

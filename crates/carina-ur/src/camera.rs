@@ -3,92 +3,19 @@
 
 use crate::{Result, UrError};
 pub use carina_core::io::capture::{CapturePaths, PoseJson};
-use carina_core::io::{ReadOptions, read_point_cloud_with};
-use carina_core::{CameraIntrinsics, Frame, Pose, RgbdFrame};
+use carina_core::io::capture::{CaptureReadOptions, read_capture_with};
+use carina_core::{Pose, RgbdFrame};
 use carina_hal::{HalError, RgbdCamera};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-/// The files of capture `stem` in `dir`: cloud (`.pcd`), colour (`.png`), intrinsics, pose.
-pub fn capture_paths(dir: &Path, stem: &str) -> [PathBuf; 4] {
-    let p = CapturePaths::new(dir, stem);
-    [p.pcd(), p.color_png(), p.intrinsics_json(), p.pose_json()]
-}
-
 fn cap_err(path: &Path, message: impl Into<String>) -> UrError {
     UrError::Capture {
         path: path.to_path_buf(),
         message: message.into(),
     }
-}
-
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| cap_err(path, format!("cannot read: {e}")))?;
-    let mut de = serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(&mut de)
-        .map_err(|e| cap_err(path, format!("field `{}`: {}", e.path(), e.inner())))
-}
-
-/// Reads a PNG as RGB8 (RGB or RGBA, 8-bit); returns (width, height, pixels).
-pub fn read_png_rgb(path: &Path) -> Result<(u32, u32, Vec<[u8; 3]>)> {
-    let file = std::fs::File::open(path).map_err(|e| cap_err(path, format!("cannot read: {e}")))?;
-    let mut dec = png::Decoder::new(std::io::BufReader::new(file));
-    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-    let mut reader = dec
-        .read_info()
-        .map_err(|e| cap_err(path, format!("png: {e}")))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| cap_err(path, "png: image too large"))?;
-    let mut buf = vec![0u8; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| cap_err(path, format!("png: {e}")))?;
-    let (w, h) = (info.width, info.height);
-    let n = w as usize * h as usize;
-    let ch = match info.color_type {
-        png::ColorType::Rgb => 3,
-        png::ColorType::Rgba => 4,
-        png::ColorType::Grayscale => 1,
-        png::ColorType::GrayscaleAlpha => 2,
-        other => {
-            return Err(cap_err(
-                path,
-                format!("png: unsupported colour type {other:?}"),
-            ));
-        }
-    };
-    let data = &buf[..info.buffer_size()];
-    if data.len() < n * ch {
-        return Err(cap_err(path, "png: short image data"));
-    }
-    let px = (0..n)
-        .map(|i| {
-            let p = &data[i * ch..i * ch + ch];
-            if ch >= 3 {
-                [p[0], p[1], p[2]]
-            } else {
-                [p[0]; 3]
-            }
-        })
-        .collect();
-    Ok((w, h, px))
-}
-
-/// Writes an RGB8 PNG.
-pub fn write_png_rgb(path: &Path, width: u32, height: u32, px: &[[u8; 3]]) -> Result<()> {
-    let file =
-        std::fs::File::create(path).map_err(|e| cap_err(path, format!("cannot write: {e}")))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let data: Vec<u8> = px.iter().flatten().copied().collect();
-    enc.write_header()
-        .and_then(|mut w| w.write_image_data(&data))
-        .map_err(|e| cap_err(path, format!("png: {e}")))
 }
 
 /// Writes `frame` as capture `stem` in `dir` with the synthetic camera's writer
@@ -102,7 +29,8 @@ pub fn write_capture(dir: &Path, stem: &str, frame: &RgbdFrame) -> Result<()> {
     )?)
 }
 
-/// Reads capture `stem` from `dir`. `scale` converts cloud units to metres.
+/// Reads capture `stem` from `dir` (core's one capture reader,
+/// [`carina_core::io::capture::read_capture_with`]). `scale` converts cloud units to metres.
 pub fn read_capture(dir: &Path, stem: &str, scale: f64, timestamp_s: f64) -> Result<RgbdFrame> {
     read_capture_posed(dir, stem, scale, timestamp_s, None)
 }
@@ -116,59 +44,13 @@ pub fn read_capture_posed(
     timestamp_s: f64,
     world_from_camera: Option<Pose>,
 ) -> Result<RgbdFrame> {
-    let [mut cloud_p, png_p, k_p, pose_p] = capture_paths(dir, stem);
-    if !cloud_p.exists() {
-        cloud_p = dir.join(format!("{stem}.ply"));
-    }
-    let k: CameraIntrinsics = read_json(&k_p)?;
-    k.validate().map_err(|e| cap_err(&k_p, e.to_string()))?;
-    let world_from_camera = match world_from_camera {
-        Some(p) => p,
-        None => {
-            let pose: PoseJson = read_json(&pose_p)?;
-            pose.to_pose(&pose_p)?
-        }
-    };
-    let cloud = read_point_cloud_with(
-        &cloud_p,
-        &ReadOptions {
+    Ok(read_capture_with(
+        &CapturePaths::new(dir, stem),
+        &CaptureReadOptions {
             scale,
-            frame: Frame::Camera,
+            world_from_camera,
+            timestamp_s,
         },
-    )?;
-    if cloud.organized != Some((k.width_px, k.height_px)) {
-        return Err(cap_err(
-            &cloud_p,
-            format!(
-                "cloud must be organized {} x {} like the intrinsics, is {:?}",
-                k.width_px, k.height_px, cloud.organized
-            ),
-        ));
-    }
-    let (w, h, color) = read_png_rgb(&png_p)?;
-    if (w, h) != (k.width_px, k.height_px) {
-        return Err(cap_err(
-            &png_p,
-            format!(
-                "image is {w} x {h}, intrinsics say {} x {}",
-                k.width_px, k.height_px
-            ),
-        ));
-    }
-    let depth_m: Vec<f32> = cloud
-        .points_m
-        .iter()
-        .map(|p| {
-            let ok = p.x.is_finite() && p.y.is_finite() && p.z.is_finite() && p.z > 0.0;
-            if ok { p.z as f32 } else { f32::NAN }
-        })
-        .collect();
-    Ok(RgbdFrame::new(
-        color,
-        depth_m,
-        k,
-        world_from_camera,
-        timestamp_s,
     )?)
 }
 

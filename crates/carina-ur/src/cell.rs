@@ -2,19 +2,18 @@
 //! the cautery, the gripper and the capture camera; and `hw check`.
 
 use crate::camera::CaptureCamera;
-use crate::config::{CellConfig, GripperConfig, RobotConfig};
-use crate::guard::{CutSpeedGuard, cut_speed_guard};
-use crate::io::{DigitalOutputGripper, ManualGripper, UrCautery};
+use crate::config::{CellConfig, ControllerConfig, GripperConfig};
+use crate::digital_out::{DigitalOutputGripper, ManualGripper, UrCautery};
 use crate::robot::{LinkConfig, RobotReport, UrRobot, inspect};
 use crate::{Result, UrError};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
-use carina_hal::guard::{JointLimitGuard, WorkspaceBox, WorkspaceGuard};
+use carina_hal::guard::{self, CutSpeedLimit, GuardLimits, WorkspaceBox, capped};
 use carina_hal::{Cautery, Gripper};
-use std::f64::consts::PI;
+use carina_kinematics::ArmModel;
 use std::sync::Arc;
 use std::time::Duration;
 
-/// Shared forward kinematics (the guards take it by value).
+/// Shared forward kinematics (the guards take it by value, one copy per rule).
 #[derive(Clone)]
 pub struct SharedFk(pub Arc<dyn ForwardKinematics>);
 
@@ -27,81 +26,14 @@ impl ForwardKinematics for SharedFk {
     }
 }
 
-/// A UR arm behind every host-side check: cut speed (cautery on), workspace box and tool
-/// speed, joint limits and joint speed cap, in that order.
-pub type GuardedArm =
-    CutSpeedGuard<WorkspaceGuard<JointLimitGuard<Arc<UrRobot>>, SharedFk>, SharedFk>;
-
-fn limits(prefix: &str, vel_deg: [f64; 6], effort: [f64; 6], elbow_deg: f64) -> JointLimits {
-    let names = [
-        "shoulder_pan",
-        "shoulder_lift",
-        "elbow",
-        "wrist_1",
-        "wrist_2",
-        "wrist_3",
-    ];
-    JointLimits {
-        names: names
-            .iter()
-            .map(|n| format!("{prefix}_{n}_joint"))
-            .collect(),
-        lower_rad: (0..6)
-            .map(|i| {
-                if i == 2 {
-                    -elbow_deg.to_radians()
-                } else {
-                    -2.0 * PI
-                }
-            })
-            .collect(),
-        upper_rad: (0..6)
-            .map(|i| {
-                if i == 2 {
-                    elbow_deg.to_radians()
-                } else {
-                    2.0 * PI
-                }
-            })
-            .collect(),
-        max_velocity_rad_per_s: vel_deg.iter().map(|v| v.to_radians()).collect(),
-        max_acceleration_rad_per_s2: vec![5.0; 6],
-        max_effort_nm: effort.to_vec(),
-    }
-}
-
-/// UR10e joint limits (Universal_Robots_ROS2_Description).
-pub fn ur10e_limits() -> JointLimits {
-    limits(
-        "ur10e",
-        [120.0, 120.0, 180.0, 180.0, 180.0, 180.0],
-        [330.0, 330.0, 150.0, 54.0, 54.0, 54.0],
-        180.0,
-    )
-}
-
-/// UR5 joint limits.
-pub fn ur5_limits() -> JointLimits {
-    limits(
-        "ur5",
-        [180.0; 6],
-        [150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
-        180.0,
-    )
-}
-
-/// `limits` with every joint speed capped at `cap_rad_per_s`.
-pub fn capped(mut limits: JointLimits, cap_rad_per_s: f64) -> JointLimits {
-    for v in &mut limits.max_velocity_rad_per_s {
-        *v = v.min(cap_rad_per_s);
-    }
-    limits
-}
+/// A UR arm behind hal's guard stack (the simulated cell's order): joint limits and the
+/// joint speed cap, the workspace box and tool speed, the cut speed while the cautery is on.
+pub type GuardedArm = guard::GuardedArm<Arc<UrRobot>, SharedFk>;
 
 /// The link settings of one robot of the cell.
 pub fn link_config(
     name: &str,
-    r: &RobotConfig,
+    r: &ControllerConfig,
     cfg: &CellConfig,
     limits: JointLimits,
     owns_cell_outputs: bool,
@@ -112,12 +44,12 @@ pub fn link_config(
         r.dashboard_addr(),
         r.script_addr(),
         limits,
-        cfg.cautery.output,
+        cfg.outputs.cautery,
     );
     l.watchdog = cfg.safety.watchdog();
     l.state_timeout = cfg.safety.state_timeout();
     l.owned_outputs = if owns_cell_outputs {
-        let mut v = vec![cfg.cautery.output];
+        let mut v = vec![cfg.outputs.cautery];
         if let GripperConfig::DigitalOutput { output, .. } = &cfg.gripper {
             v.push(*output);
         }
@@ -128,7 +60,9 @@ pub fn link_config(
     l
 }
 
-/// Wraps a connected robot in the guards the cell's safety table asks for.
+/// Wraps a connected robot in the guard stack the cell's safety table asks for: the robot's
+/// joint limits with the joint speed cap, the workspace box and tool speed cap, the cut speed
+/// cap while `cautery` is on.
 pub fn guard_arm(
     robot: Arc<UrRobot>,
     fk: Arc<dyn ForwardKinematics>,
@@ -137,22 +71,23 @@ pub fn guard_arm(
     cautery: Arc<dyn Cautery>,
 ) -> GuardedArm {
     let s = &cfg.safety;
-    let limits = capped(
-        carina_hal::Arm::joint_limits(&robot),
-        s.max_joint_speed_rad_per_s,
-    );
-    let joint = JointLimitGuard::with_limits(robot, limits);
-    let ws = WorkspaceGuard::new(
-        joint,
-        SharedFk(Arc::clone(&fk)),
+    let limits = GuardLimits {
+        joints: capped(
+            carina_hal::Arm::joint_limits(&robot),
+            s.max_joint_speed_rad_per_s,
+        ),
         world_from_base,
-        WorkspaceBox {
+        workspace: WorkspaceBox {
             min_m: s.workspace_min_m,
             max_m: s.workspace_max_m,
         },
-    )
-    .with_max_tool_speed(s.max_tool_speed_m_per_s);
-    cut_speed_guard(ws, SharedFk(fk), cautery, s.max_cut_speed_m_per_s)
+        max_tool_speed_m_per_s: Some(s.max_tool_speed_m_per_s),
+        cut_speed: Some(CutSpeedLimit {
+            cautery,
+            max_cut_speed_m_per_s: s.max_cut_speed_m_per_s,
+        }),
+    };
+    guard::guard_arm(robot, SharedFk(fk), limits)
 }
 
 /// The connected, guarded cell.
@@ -170,12 +105,14 @@ pub struct UrCell {
 }
 
 impl UrCell {
-    /// Connects both robots and starts their control programs. `*_fk` map joints to
-    /// `base_from_tcp` of each arm (from `carina-kinematics`).
+    /// Connects both robots and starts their control programs. `ur10e` and `ur5` are the arms'
+    /// models (loaded from the URDFs of `[procedure]`): their forward kinematics (`base_from_tcp`
+    /// — the UR10e's with the tool, the UR5's without one, since the hand-eye pose is taken from
+    /// the flange) and their joint limits, which the robots report and the guards enforce.
     pub fn connect(
         cfg: &CellConfig,
-        ur10e_fk: Arc<dyn ForwardKinematics>,
-        ur5_fk: Arc<dyn ForwardKinematics>,
+        ur10e_model: Arc<ArmModel>,
+        ur5_model: Arc<ArmModel>,
     ) -> Result<Self> {
         let r10 = &cfg.robots.ur10e;
         let r5 = &cfg.robots.ur5;
@@ -183,19 +120,19 @@ impl UrCell {
             "ur10e",
             r10,
             cfg,
-            ur10e_limits(),
+            ur10e_model.limits().clone(),
             true,
         ))?);
         let ur5 = Arc::new(UrRobot::connect(link_config(
             "ur5",
             r5,
             cfg,
-            ur5_limits(),
+            ur5_model.limits().clone(),
             false,
         ))?);
         let cautery = Arc::new(UrCautery::new(
             Arc::clone(&ur10e),
-            cfg.cautery.output,
+            cfg.outputs.cautery,
             cfg.cautery.power_w,
         ));
         let gripper: Box<dyn Gripper> = match &cfg.gripper {
@@ -217,7 +154,7 @@ impl UrCell {
             // The UR5's own FK is base_from_tcp; the hand-eye pose is taken from the flange, so
             // the UR5 kinematics passed here must have no tool (tcp = flange).
             let robot = Arc::clone(&ur5);
-            let fk = Arc::clone(&ur5_fk);
+            let fk = Arc::clone(&ur5_model);
             let world_from_base = r5.base.to_pose();
             let flange_from_camera = hand_eye.to_pose();
             camera = camera.with_pose_source(Box::new(move || {
@@ -229,8 +166,8 @@ impl UrCell {
         }
         let c: Arc<dyn Cautery> = cautery.clone();
         Ok(Self {
-            ur10e: guard_arm(ur10e, ur10e_fk, r10.base.to_pose(), cfg, Arc::clone(&c)),
-            ur5: guard_arm(ur5, ur5_fk, r5.base.to_pose(), cfg, c),
+            ur10e: guard_arm(ur10e, ur10e_model, r10.base.to_pose(), cfg, Arc::clone(&c)),
+            ur5: guard_arm(ur5, ur5_model, r5.base.to_pose(), cfg, c),
             cautery,
             gripper,
             camera,
@@ -276,4 +213,48 @@ pub fn format_report(name: &str, r: &RobotReport) -> String {
         p[5],
         s.digital_outputs
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn urdf(name: &str) -> PathBuf {
+        carina_core::fixtures::urdf_dir().join(name)
+    }
+
+    /// The limits the cell enforces are the URDFs', and those are Universal Robots' published
+    /// ones (Universal_Robots_ROS2_Description, /work/shared/reference/facts.md): UR10e
+    /// 120/120/180/180/180/180 °/s and 330/330/150/54/54/54 N·m, UR5 180 °/s and
+    /// 150/150/150/28/28/28 N·m; ±360° (the elbow ±180°).
+    #[test]
+    fn urdf_joint_limits_are_universal_robots_published_ones() {
+        let ur10e = ArmModel::ur10e_from_urdf(urdf("ur10e.urdf"), None).unwrap();
+        let ur5 = ArmModel::ur5_from_urdf(urdf("ur5.urdf"), None).unwrap();
+        for (model, vel_deg, effort) in [
+            (
+                &ur10e,
+                [120.0, 120.0, 180.0, 180.0, 180.0, 180.0],
+                [330.0, 330.0, 150.0, 54.0, 54.0, 54.0],
+            ),
+            (&ur5, [180.0; 6], [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]),
+        ] {
+            let l = model.limits();
+            for j in 0..6 {
+                let deg = l.max_velocity_rad_per_s[j].to_degrees();
+                assert!((deg - vel_deg[j]).abs() < 1e-9, "joint {j}: {deg} °/s");
+                assert_eq!(l.max_effort_nm[j], effort[j], "joint {j}");
+                let range = if j == 2 { 180.0 } else { 360.0 };
+                assert!(
+                    (l.upper_rad[j].to_degrees() - range).abs() < 1e-9,
+                    "joint {j}"
+                );
+                assert!(
+                    (l.lower_rad[j].to_degrees() + range).abs() < 1e-9,
+                    "joint {j}"
+                );
+            }
+        }
+    }
 }

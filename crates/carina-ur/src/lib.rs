@@ -7,17 +7,18 @@
 //! * [`dashboard`]: the dashboard client (29999).
 //! * [`robot`]: one connected controller ([`robot::UrRobot`], an [`carina_hal::Arm`]), with
 //!   host-side fault detection; [`robot::inspect`] reads without moving.
-//! * [`io`]: the cautery and the gripper as digital outputs (or a manual prompt).
+//! * [`digital_out`]: controller digital outputs and the devices on them: the cautery and the
+//!   gripper (or a manual prompt).
 //! * [`camera`]: an [`carina_hal::RgbdCamera`] over capture files (see the layout below).
 //! * [`config`]: `cell.toml`; [`cell`]: builds the guarded cell from it.
-//! * [`fake`]: a loopback fake controller for tests.
+//! * `fake` (feature `fake`, for tests and examples): a loopback fake controller.
 //!
 //! # Safety
 //!
-//! Everything is decided on the host before it is sent: joint limits and joint speed
-//! ([`carina_hal::guard::JointLimitGuard`]), the workspace box and tool speed
-//! ([`carina_hal::guard::WorkspaceGuard`]), and the cut speed while the cautery is on
-//! ([`guard::CutSpeedGuard`]). The host faults (cautery output low, `stopj`) when state
+//! Everything is decided on the host before it is sent, by hal's one guard stack
+//! ([`carina_hal::guard::guard_arm`], the same order as the simulated cell's): joint limits
+//! (from the URDF) and the joint speed cap, the workspace box and tool speed, and the cut
+//! speed while the cautery is on. The host faults (cautery output low, `stopj`) when state
 //! packets stop, the safety mode leaves NORMAL (protective or safeguard stop), the robot
 //! leaves RUNNING or the program stops; the program itself stops the arm and switches the
 //! cautery output low when the host's heartbeat stops (host crashed or link lost).
@@ -45,10 +46,10 @@ pub mod camera;
 pub mod cell;
 pub mod config;
 pub mod dashboard;
+pub mod digital_out;
 pub mod error;
+#[cfg(feature = "fake")]
 pub mod fake;
-pub mod guard;
-pub mod io;
 pub mod robot;
 pub mod rtde;
 pub mod script;

@@ -22,7 +22,7 @@
 //! sends `exit`, the program calls `stopj`, switches the cautery output low, reports the
 //! reason in `output_int_register_13` and ends.
 
-use crate::config::DigitalOutput;
+use crate::digital_out::DigitalOutput;
 use crate::{Result, UrError};
 use std::io::Write;
 use std::net::{SocketAddr, TcpStream};
@@ -276,7 +276,7 @@ pub fn upload(addr: SocketAddr, program: &str, timeout: Duration) -> Result<()> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::OutputKind;
+    use crate::digital_out::OutputKind;
 
     #[test]
     fn program_carries_its_parameters() {

@@ -10,7 +10,7 @@ use carina_ur::WallClock;
 use carina_ur::camera::{CaptureCamera, write_capture};
 use carina_ur::cell::guard_arm;
 use carina_ur::config::CellConfig;
-use carina_ur::io::{DigitalOutputGripper, UrCautery};
+use carina_ur::digital_out::{DigitalOutputGripper, UrCautery};
 use common::*;
 use std::path::Path;
 use std::sync::Arc;
@@ -79,14 +79,7 @@ fn cautery_and_gripper_outputs_pass_the_conformance_suite() {
 }
 
 fn plane_frame() -> RgbdFrame {
-    let k = CameraIntrinsics {
-        width_px: 8,
-        height_px: 6,
-        fx_px: 10.0,
-        fy_px: 10.0,
-        cx_px: 3.5,
-        cy_px: 2.5,
-    };
+    let k = CameraIntrinsics::centered(8, 6, 10.0);
     let mut depth = vec![0.5f32; 48];
     depth[7] = f32::NAN;
     let color = (0..48)

@@ -7,8 +7,8 @@ mod common;
 use carina_core::{Trajectory, TrajectoryPoint};
 use carina_hal::{Arm, Cautery, HalError, MotionStatus};
 use carina_ur::UrError;
-use carina_ur::fake::{FakeConfig, sim};
-use carina_ur::io::UrCautery;
+use carina_ur::digital_out::UrCautery;
+use carina_ur::fake::{FakeConfig, model};
 use carina_ur::robot::UrRobot;
 use carina_ur::rtde::Value;
 use carina_ur::rtde::client::RtdeClient;
@@ -98,7 +98,7 @@ fn connection_dropped_mid_trajectory() {
     // The host cannot reach the controller any more: the program's watchdog stops the arm and
     // switches the cautery off on its own.
     assert_stopped(&f, Duration::from_secs(2));
-    assert_eq!(f.with_sim(|s| s.watchdog_trips), 1);
+    assert_eq!(f.with_model(|s| s.watchdog_trips), 1);
     assert!(matches!(r.joint_state(), Err(HalError::Fault(_))));
     assert!(
         c.set_power_w(24.0).is_err(),
@@ -110,7 +110,7 @@ fn connection_dropped_mid_trajectory() {
 fn protective_stop_raised() {
     let f = fake();
     let (r, c, id) = cutting(&f);
-    f.safety_stop(sim::SAFETY_PROTECTIVE_STOP);
+    f.safety_stop(model::SAFETY_PROTECTIVE_STOP);
     assert!(wait_until(Duration::from_secs(1), || r.fault().is_some()));
     faulted_with(&r, id, "PROTECTIVE_STOP");
     assert_stopped(&f, Duration::from_secs(1));
@@ -128,7 +128,7 @@ fn protective_stop_raised() {
 fn safeguard_stop_raised() {
     let f = fake();
     let (r, _c, id) = cutting(&f);
-    f.safety_stop(sim::SAFETY_SAFEGUARD_STOP);
+    f.safety_stop(model::SAFETY_SAFEGUARD_STOP);
     assert!(wait_until(Duration::from_secs(1), || r.fault().is_some()));
     faulted_with(&r, id, "SAFEGUARD_STOP");
     assert_stopped(&f, Duration::from_secs(1));
@@ -185,7 +185,11 @@ fn not_found_recipe_field() {
     assert!(matches!(e, UrError::Refused(_)), "{m}");
     assert!(m.contains("actual_TCP_pose (NOT_FOUND)"), "{m}");
     assert_eq!(f.digital_outputs(), 0);
-    assert_eq!(f.with_sim(|s| s.runtime_state), 1, "no program was started");
+    assert_eq!(
+        f.with_model(|s| s.runtime_state),
+        1,
+        "no program was started"
+    );
 }
 
 #[test]
@@ -222,7 +226,7 @@ fn host_going_quiet_stops_the_program() {
     });
     script::upload(f.script_addr(), &program, Duration::from_secs(1)).unwrap();
     assert!(wait_until(Duration::from_secs(1), || f
-        .with_sim(|s| s.runtime_state)
+        .with_model(|s| s.runtime_state)
         == 2));
     let mut target = HOME;
     target[0] += 0.5;
@@ -236,7 +240,7 @@ fn host_going_quiet_stops_the_program() {
     let quiet = Instant::now();
     // Silence. The watchdog must end the program within ~100 ms.
     assert!(wait_until(Duration::from_secs(1), || f
-        .with_sim(|s| s.runtime_state)
+        .with_model(|s| s.runtime_state)
         != 2));
     let took = quiet.elapsed();
     assert!(
@@ -244,7 +248,7 @@ fn host_going_quiet_stops_the_program() {
         "{took:?}"
     );
     assert_eq!(
-        f.with_sim(|s| s.out_int[script::OUT_STATUS as usize]),
+        f.with_model(|s| s.out_int[script::OUT_STATUS as usize]),
         ProgramStatus::WatchdogStopped as i32
     );
     assert_stopped(&f, Duration::from_secs(1));
@@ -260,9 +264,10 @@ fn foreign_programs_are_refused() {
         Duration::from_secs(1),
     )
     .unwrap();
-    assert!(wait_until(Duration::from_secs(1), || !f.with_sim(|s| s.log.is_empty())));
-    assert_eq!(f.with_sim(|s| s.runtime_state), 1);
-    let log = f.with_sim(|s| s.log.join("\n"));
+    assert!(wait_until(Duration::from_secs(1), || !f
+        .with_model(|s| s.log.is_empty())));
+    assert_eq!(f.with_model(|s| s.runtime_state), 1);
+    let log = f.with_model(|s| s.log.join("\n"));
     assert!(log.contains("not a carina-ur control program"), "{log}");
     let mut db =
         carina_ur::dashboard::DashboardClient::connect(f.dashboard_addr(), Duration::from_secs(1))
@@ -284,10 +289,10 @@ fn dropping_the_robot_ends_the_program_with_outputs_off() {
         t0.elapsed()
     );
     assert!(wait_until(Duration::from_secs(1), || f
-        .with_sim(|s| s.runtime_state)
+        .with_model(|s| s.runtime_state)
         == 1));
     assert_eq!(
-        f.with_sim(|s| s.out_int[script::OUT_STATUS as usize]),
+        f.with_model(|s| s.out_int[script::OUT_STATUS as usize]),
         ProgramStatus::Exited as i32
     );
     assert_stopped(&f, Duration::from_secs(1));

@@ -35,7 +35,7 @@ fn hw_check_reports_both_robots_without_moving_them() {
     std::thread::sleep(Duration::from_millis(100));
     assert_eq!((a.q(), b.q()), q_before);
     for f in [&a, &b] {
-        f.with_sim(|s| {
+        f.with_model(|s| {
             assert!(
                 s.in_int.iter().all(|v| *v == 0),
                 "an input register was written"

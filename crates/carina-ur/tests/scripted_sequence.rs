@@ -70,7 +70,7 @@ fn scripted_sequence(
     })
 }
 
-fn kin() -> Arc<carina_kinematics::Arm> {
+fn kin() -> Arc<carina_kinematics::ArmModel> {
     ur10e_kinematics()
 }
 
@@ -112,7 +112,7 @@ fn synthetic_capture() -> RgbdFrame {
     static FRAME: std::sync::OnceLock<RgbdFrame> = std::sync::OnceLock::new();
     FRAME
         .get_or_init(|| {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/model_1.toml");
+            let path = carina_core::fixtures::scene_path("model_1");
             let mut scene = carina_core::scene::Scene::load(path).unwrap();
             scene.camera.resolution = carina_core::scene::CameraResolution::Sub4x4;
             let cam = carina_camera::SyntheticCamera::from_scene(&scene, None).unwrap();
@@ -247,7 +247,7 @@ fn guards_refuse_workspace_and_joint_speed_violations_before_sending() {
     assert!(max_diff(&f.q(), &HOME) < 1e-12, "nothing moved");
 }
 
-fn q_reach_down(k: &carina_kinematics::Arm) -> [f64; 6] {
+fn q_reach_down(k: &carina_kinematics::ArmModel) -> [f64; 6] {
     let down = Translation3::from(Vector3::new(0.0, 0.0, -0.2)) * k.fk(&HOME);
     k.ik_nearest(&down, &HOME).unwrap()
 }

@@ -7,13 +7,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 #[test]
 #[ignore = "needs .venv with ur-rtde: python3 -m venv .venv && .venv/bin/pip install ur-rtde; then cargo test -p carina-ur --test ur_rtde_oracle -- --ignored"]
 fn ur_rtde_drives_the_fake_controller() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = carina_core::fixtures::workspace_root();
     let python = root.join(".venv/bin/python");
     let ok = Command::new(&python)
         .args([

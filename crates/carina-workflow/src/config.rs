@@ -1,7 +1,7 @@
 //! The procedure's parameters, as the workflow believes them.
 
 use crate::{Result, WorkflowError};
-use carina_core::scene::{PlannerConfig, SupervisorConfig};
+use carina_core::scene::{CauteryConfig, PlannerConfig, SupervisorConfig};
 use std::time::Duration;
 
 /// Everything the procedure needs besides the devices and the cell model.
@@ -33,15 +33,33 @@ pub struct ProcedureConfig {
 }
 
 impl ProcedureConfig {
-    /// Paper defaults (24 W, 2 mm/s, 3 mm of tension per cut) around the given planner and
-    /// supervisor settings.
+    /// The procedure of a cell's configuration sections — a scene's or a `cell.toml`'s, which
+    /// share these three types — the one constructor both trial backends use: the planner and
+    /// supervisor settings as given, the cut power and speed from the cautery, the tension per
+    /// cut from the planner. Everything else (re-image budget, gripper margin, motion margin)
+    /// is the default of [`ProcedureConfig::new`], and `grip_x_m` is left for the cell to set.
+    pub fn from_sections(
+        planner: &PlannerConfig,
+        supervisor: &SupervisorConfig,
+        cautery: &CauteryConfig,
+    ) -> Self {
+        Self {
+            power_w: cautery.power_w,
+            speed_m_per_s: cautery.speed_m_per_s,
+            tension_per_cut_m: planner.tension_per_cut_m,
+            ..Self::new(planner.clone(), *supervisor)
+        }
+    }
+
+    /// Paper defaults (24 W, 2 mm/s) around the given planner and supervisor settings; the
+    /// tension per cut is the planner's.
     pub fn new(planner: PlannerConfig, supervisor: SupervisorConfig) -> Self {
         Self {
+            tension_per_cut_m: planner.tension_per_cut_m,
             planner,
             supervisor,
             power_w: 24.0,
             speed_m_per_s: 0.002,
-            tension_per_cut_m: 0.003,
             max_reimages: 2,
             gripper_margin_m: 0.002,
             grip_x_m: None,
@@ -76,5 +94,41 @@ impl ProcedureConfig {
             return err("supervisor.detection_score_threshold", "must be in [0, 1]");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn from_sections_takes_power_and_speed_from_the_cautery_and_tension_from_the_planner() {
+        let planner = PlannerConfig {
+            tension_per_cut_m: 0.004,
+            ..PlannerConfig::default()
+        };
+        let cautery = CauteryConfig {
+            power_w: 30.0,
+            speed_m_per_s: 0.0015,
+            ..CauteryConfig::default()
+        };
+        let c = ProcedureConfig::from_sections(&planner, &SupervisorConfig::default(), &cautery);
+        assert_eq!(c.power_w, 30.0);
+        assert_eq!(c.speed_m_per_s, 0.0015);
+        assert_eq!(c.tension_per_cut_m, 0.004);
+        assert_eq!(c.planner, planner);
+        assert_eq!(c.grip_x_m, None);
+        c.validate().unwrap();
+        // The defaults of the sections are the paper's, as `new` has them.
+        let d = ProcedureConfig::from_sections(
+            &PlannerConfig::default(),
+            &SupervisorConfig::default(),
+            &CauteryConfig::default(),
+        );
+        let n = ProcedureConfig::new(PlannerConfig::default(), SupervisorConfig::default());
+        assert_eq!(
+            (d.power_w, d.speed_m_per_s, d.tension_per_cut_m),
+            (n.power_w, n.speed_m_per_s, n.tension_per_cut_m)
+        );
     }
 }

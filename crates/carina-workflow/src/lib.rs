@@ -23,7 +23,9 @@ pub mod state;
 
 pub use config::ProcedureConfig;
 pub use error::{Result, WorkflowError};
-pub use observer::{CaptureWriter, NoObserver, Observer, Observers, Progress};
+pub use observer::{
+    CaptureWriter, NoObserver, Observer, Observers, Progress, RecordKeeper, panic_message,
+};
 pub use procedure::{Devices, Perception, run};
 pub use record::{CycleRecord, Report};
 pub use report::{CycleTruth, IouSummary, WorkflowSummary, write_cycles_csv, write_json};

@@ -5,10 +5,10 @@ use crate::record::CycleRecord;
 use crate::state::Stage;
 use carina_core::io::capture::{CapturePaths, write_capture};
 use carina_core::{LabeledBox, RgbdFrame};
-use std::path::PathBuf;
 use carina_perception::Segmentation;
 use carina_planner::PlannedPath;
 use carina_surface::FittedSurface;
+use std::path::PathBuf;
 
 /// Called as the procedure runs; every method defaults to doing nothing.
 pub trait Observer {
@@ -84,6 +84,54 @@ impl Observer for Observers<'_> {
     fn cycle_done(&mut self, record: &CycleRecord) {
         self.0.iter_mut().for_each(|o| o.cycle_done(record));
     }
+}
+
+/// Keeps what a run has done so far — the completed cycles and the stage now running — so that
+/// a caller can still write an honest record if the procedure never returns its report (a
+/// panic inside a stage): see [`RecordKeeper::report_after_panic`].
+#[derive(Debug, Default)]
+pub struct RecordKeeper {
+    /// The completed cycles, in order.
+    pub cycles: Vec<CycleRecord>,
+    /// The cycle and stage last entered.
+    pub current: Option<(u32, Stage)>,
+}
+
+impl RecordKeeper {
+    /// The report of a run that panicked with `message`: the completed cycles, ended
+    /// [`crate::Ended::Faulted`] in the stage last entered.
+    pub fn report_after_panic(&self, message: &str) -> crate::Report {
+        let (cycle, stage) = self.current.unwrap_or((0, Stage::Imaging));
+        crate::Report {
+            cycles: self.cycles.clone(),
+            unfinished: None,
+            ended: crate::Ended::Faulted {
+                cycle,
+                stage,
+                error: format!("internal error (panic): {message}"),
+            },
+            schedule_x_m: Vec::new(),
+            tumor_length_m: None,
+        }
+    }
+}
+
+impl Observer for RecordKeeper {
+    fn stage(&mut self, cycle: u32, stage: Stage) {
+        self.current = Some((cycle, stage));
+    }
+    fn cycle_done(&mut self, record: &CycleRecord) {
+        self.cycles.push(record.clone());
+    }
+}
+
+/// The text of a caught panic's payload.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic with no message".into())
 }
 
 /// Keeps every snapshot the workflow took as `cycle_<c>_<i>.*` in a folder (colour and depth

@@ -9,10 +9,10 @@ use crate::record::{CycleRecord, Report};
 use crate::state::{Ended, Stage};
 use crate::{Result, WorkflowError};
 use carina_core::{DetectionClass, LabeledBox, Pose};
-use carina_hal::sequence::run_motion;
+use carina_hal::sequence::run_motion_until;
 use carina_hal::{
-    Arm, Cautery, Clock, CutReview, Decision, Gripper, RgbdCamera, SegmentationReview, Supervisor,
-    safety,
+    Arm, Cautery, Clock, CutReview, Decision, Gripper, HalError, Interrupt, RgbdCamera,
+    SegmentationReview, Supervisor, safety,
 };
 use carina_perception::{Detector, Segmentation, Segmenter, segment_frame};
 use carina_planner::{CellModel, CutSchedule, PlannedPath};
@@ -34,6 +34,9 @@ pub struct Devices<'a> {
     pub clock: &'a dyn Clock,
     /// The person (or simulated expert) who approves segmentations and cuts.
     pub supervisor: &'a dyn Supervisor,
+    /// Raised from outside to stop the procedure: checked at every stage and while the arm
+    /// moves; the run then ends [`Ended::Interrupted`] with the cautery off and the arm stopped.
+    pub interrupt: &'a Interrupt,
 }
 
 /// The perception models.
@@ -146,13 +149,21 @@ pub fn run(
                 // Whatever failed, nothing keeps cutting or moving.
                 let stop = safety::stop_all(dev.cautery, &[dev.arm]);
                 let mut error = f.error.to_string();
-                if let Err(e) = stop {
+                if let Err(e) = &stop {
                     error.push_str(&format!("; stopping also failed: {e}"));
                 }
-                ended = Ended::Faulted {
-                    cycle,
-                    stage: f.stage,
-                    error,
+                ended = match f.error {
+                    WorkflowError::Hal(HalError::Interrupted(_)) if stop.is_ok() => {
+                        Ended::Interrupted {
+                            cycle,
+                            stage: f.stage,
+                        }
+                    }
+                    _ => Ended::Faulted {
+                        cycle,
+                        stage: f.stage,
+                        error,
+                    },
                 };
                 unfinished = Some(rec);
                 break;
@@ -216,11 +227,19 @@ enum Attempt {
 }
 
 impl Run<'_, '_> {
-    /// Ends the current stage's timing and starts `next`.
-    fn enter(&mut self, rec: &mut CycleRecord, next: Stage) {
+    /// Ends the current stage's timing and starts `next`, unless a stop was requested.
+    fn enter(&mut self, rec: &mut CycleRecord, next: Stage) -> std::result::Result<(), Failure> {
         self.close_stage(rec);
         self.stage = next;
+        if self.dev.interrupt.is_raised() {
+            return Err(Failure {
+                stage: next,
+                error: HalError::Interrupted(format!("stop requested before {}", next.name()))
+                    .into(),
+            });
+        }
         self.observer.stage(rec.cycle, next);
+        Ok(())
     }
 
     fn close_stage(&mut self, rec: &mut CycleRecord) {
@@ -259,12 +278,12 @@ impl Run<'_, '_> {
     /// Image, detect, review, segment, fit, plan and review once.
     fn attempt(&mut self, rec: &mut CycleRecord) -> std::result::Result<Attempt, Failure> {
         let cycle = rec.cycle;
-        self.enter(rec, Stage::Imaging);
+        self.enter(rec, Stage::Imaging)?;
         let frame = self.dev.camera.capture().in_stage(Stage::Imaging)?;
         self.observer.captured(cycle, rec.images, &frame);
         rec.images += 1;
 
-        self.enter(rec, Stage::Detection);
+        self.enter(rec, Stage::Detection)?;
         let detections = best_per_class(
             &self
                 .perception
@@ -274,7 +293,7 @@ impl Run<'_, '_> {
         );
         rec.detections = detections.clone();
 
-        self.enter(rec, Stage::SegmentationReview);
+        self.enter(rec, Stage::SegmentationReview)?;
         let review = SegmentationReview {
             cycle,
             frame: &frame,
@@ -305,7 +324,7 @@ impl Run<'_, '_> {
             ));
         }
 
-        self.enter(rec, Stage::Segmentation);
+        self.enter(rec, Stage::Segmentation)?;
         let seg = segment_frame(self.perception.segmenter, &frame, &boxes)
             .in_stage(Stage::Segmentation)?;
         rec.trachea_points = seg.trachea_cloud_in_world.len();
@@ -329,14 +348,14 @@ impl Run<'_, '_> {
     ) -> std::result::Result<Attempt, Failure> {
         let cycle = rec.cycle;
         let p = &self.cfg.planner;
-        self.enter(rec, Stage::SurfaceFit);
+        self.enter(rec, Stage::SurfaceFit)?;
         // The lumen only: the rims and the outer wall fold the cloud over (see lumen_points).
         let trachea = carina_planner::lumen_points(&self.in_trachea(&seg.trachea_cloud_in_world));
         let surface = carina_planner::fit_trachea(&trachea, &p.surface_model, p.robust_fit)
             .in_stage(Stage::SurfaceFit)?;
         rec.surface_fit_rmse_m = surface.rmse_m(&trachea);
 
-        self.enter(rec, Stage::Planning);
+        self.enter(rec, Stage::Planning)?;
         let schedule = match &self.carry.schedule {
             Some(s) => s.clone(),
             None => {
@@ -383,7 +402,7 @@ impl Run<'_, '_> {
         rec.self_supervision_flagged = rmse.is_some_and(|r| r >= threshold_m);
         self.observer.planned(cycle, &surface, &path, next.as_ref());
 
-        self.enter(rec, Stage::CutReview);
+        self.enter(rec, Stage::CutReview)?;
         let cut_path = carina_planner::to_cut_path(
             &path,
             &self.cell.world_from_trachea,
@@ -422,32 +441,32 @@ impl Run<'_, '_> {
             .in_stage(Stage::Planning)?;
         let (arm, cautery, clock) = (self.dev.arm, self.dev.cautery, self.dev.clock);
         let margin = self.cfg.motion_margin;
+        let stop = self.dev.interrupt;
+        let run_motion =
+            |t: &carina_core::Trajectory| run_motion_until(arm, clock, t, margin, stop);
 
-        self.enter(rec, Stage::ReachIn);
+        self.enter(rec, Stage::ReachIn)?;
         safety::guarded(cautery, &[arm], || {
             cautery.set_power_w(0.0)?;
-            run_motion(arm, clock, &traj.reach_in, margin)
+            run_motion(&traj.reach_in)
         })
         .in_stage(Stage::ReachIn)?;
 
-        self.enter(rec, Stage::Resect);
+        self.enter(rec, Stage::Resect)?;
         let power_w = self.cfg.power_w;
         rec.energized_s = safety::guarded(cautery, &[arm], || {
             cautery.set_power_w(power_w)?;
             let t_on = clock.now();
-            run_motion(arm, clock, &traj.cut, margin)?;
+            run_motion(&traj.cut)?;
             cautery.set_power_w(0.0)?;
             Ok((clock.now() - t_on).as_secs_f64())
         })
         .in_stage(Stage::Resect)?;
 
-        self.enter(rec, Stage::Retract);
-        safety::guarded(cautery, &[arm], || {
-            run_motion(arm, clock, &traj.retract, margin)
-        })
-        .in_stage(Stage::Retract)?;
+        self.enter(rec, Stage::Retract)?;
+        safety::guarded(cautery, &[arm], || run_motion(&traj.retract)).in_stage(Stage::Retract)?;
 
-        self.enter(rec, Stage::Tension);
+        self.enter(rec, Stage::Tension)?;
         if self.cfg.tension_per_cut_m > 0.0 {
             self.dev
                 .gripper

@@ -98,6 +98,14 @@ pub enum Ended {
         /// The error.
         error: String,
     },
+    /// A stop was requested from outside (SIGINT/SIGTERM, a stop button); the cautery was
+    /// switched off and the arm stopped.
+    Interrupted {
+        /// Cycle.
+        cycle: u32,
+        /// Stage.
+        stage: Stage,
+    },
 }
 
 impl Ended {

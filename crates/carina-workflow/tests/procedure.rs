@@ -12,9 +12,10 @@ use carina_hal::dummy::{
     ApproveAll, DummyArm, DummyCautery, DummyGripper, ManualClock, ScriptedSupervisor,
 };
 use carina_hal::{
-    Arm, Cautery, Clock, Decision, Gripper, MotionId, MotionStatus, RgbdCamera, Supervisor,
+    Arm, Cautery, Clock, Decision, Gripper, Interrupt, MotionId, MotionStatus, RgbdCamera,
+    Supervisor,
 };
-use carina_kinematics::Arm as KinArm;
+use carina_kinematics::ArmModel;
 use carina_perception::{Detector, Segmenter};
 use carina_planner::CellModel;
 use carina_workflow::{Devices, Ended, NoObserver, Perception, ProcedureConfig, Stage, run};
@@ -34,12 +35,12 @@ const HOME: [f64; 6] = [
 ];
 
 fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    carina_core::fixtures::workspace_root()
 }
 
-fn kinematics() -> KinArm {
+fn kinematics() -> ArmModel {
     let r = repo();
-    KinArm::ur10e_from_urdf(
+    ArmModel::ur10e_from_urdf(
         r.join("urdf/ur10e.urdf"),
         Some(&r.join("urdf/cautery_tool.urdf")),
     )
@@ -249,7 +250,7 @@ struct Rig {
     arm: Box<dyn Arm>,
     cautery: RecordingCautery,
     gripper: DummyGripper,
-    kin: KinArm,
+    kin: ArmModel,
     cfg: ProcedureConfig,
 }
 
@@ -303,6 +304,16 @@ fn go(
     supervisor: &dyn Supervisor,
     perception: &LabelPerception,
 ) -> carina_workflow::Report {
+    go_until(rig, camera, supervisor, perception, &Interrupt::default())
+}
+
+fn go_until(
+    rig: &Rig,
+    camera: &dyn RgbdCamera,
+    supervisor: &dyn Supervisor,
+    perception: &LabelPerception,
+    interrupt: &Interrupt,
+) -> carina_workflow::Report {
     let cell = CellModel {
         arm: &rig.kin,
         world_from_base: world_from_base(),
@@ -316,6 +327,7 @@ fn go(
         gripper: &rig.gripper,
         clock: rig.clock.as_ref(),
         supervisor,
+        interrupt,
     };
     run(
         dev,
@@ -495,4 +507,98 @@ fn a_gripper_at_the_end_of_its_travel_faults_in_tension() {
     assert_eq!((*cycle, *stage), (1, Stage::Tension));
     assert_eq!(report.cycles.len(), 1);
     assert_eq!(r.cautery.power_w().unwrap(), 0.0);
+}
+
+/// An arm that raises `interrupt` (as a signal handler would) `after_polls` status polls into its
+/// `nth` trajectory (1-based).
+struct InterruptingArm {
+    inner: DummyArm,
+    nth: usize,
+    after_polls: usize,
+    sent: AtomicUsize,
+    polls: AtomicUsize,
+    interrupt: Interrupt,
+}
+
+impl Arm for InterruptingArm {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn joint_limits(&self) -> JointLimits {
+        self.inner.joint_limits()
+    }
+    fn joint_state(&self) -> carina_hal::Result<carina_core::JointState> {
+        self.inner.joint_state()
+    }
+    fn send_trajectory(&self, t: &Trajectory) -> carina_hal::Result<MotionId> {
+        self.sent.fetch_add(1, Ordering::SeqCst);
+        self.inner.send_trajectory(t)
+    }
+    fn motion_status(&self, id: MotionId) -> carina_hal::Result<MotionStatus> {
+        if self.sent.load(Ordering::SeqCst) == self.nth
+            && self.polls.fetch_add(1, Ordering::SeqCst) >= self.after_polls
+        {
+            self.interrupt.raise();
+        }
+        self.inner.motion_status(id)
+    }
+    fn stop(&self) -> carina_hal::Result<()> {
+        self.inner.stop()
+    }
+}
+
+#[test]
+fn an_interrupt_mid_cut_stops_the_arm_switches_the_cautery_off_and_keeps_the_completed_cycle() {
+    let frames = vec![scene(true)];
+    let perception = LabelPerception {
+        frames: frames.clone(),
+    };
+    let mut r = rig(3, None, 0.03);
+    let interrupt = Interrupt::new();
+    let inner = DummyArm::new(
+        "ur10e",
+        r.kin.limits().clone(),
+        HOME.to_vec(),
+        r.clock.clone() as Arc<dyn Clock>,
+    )
+    .unwrap();
+    // Trajectories 1-3 are cycle 0 (reach-in, cut, retract); 5 is cycle 1's cut.
+    r.arm = Box::new(InterruptingArm {
+        inner,
+        nth: 5,
+        after_polls: 100,
+        sent: AtomicUsize::new(0),
+        polls: AtomicUsize::new(0),
+        interrupt: interrupt.clone(),
+    });
+    let report = go_until(
+        &r,
+        &camera_of(&frames),
+        &ApproveAll,
+        &perception,
+        &interrupt,
+    );
+    assert_eq!(
+        report.ended,
+        Ended::Interrupted {
+            cycle: 1,
+            stage: Stage::Resect
+        }
+    );
+    assert!(!report.ended.is_complete());
+    assert_eq!(report.cycles.len(), 1, "the completed cycle is kept");
+    assert_eq!(r.cautery.power_w().unwrap(), 0.0);
+    assert_eq!(r.cautery.log.lock().unwrap().last(), Some(&0.0));
+    // The arm was stopped where it was, short of the cut's end.
+    let u = report.unfinished.as_ref().unwrap();
+    assert!(
+        u.energized_s == 0.0,
+        "the cut never finished: {}",
+        u.energized_s
+    );
+    assert_eq!(
+        r.arm.motion_status(MotionId(5)).unwrap(),
+        MotionStatus::Stopped,
+        "the cut motion was stopped"
+    );
 }

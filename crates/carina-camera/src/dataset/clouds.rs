@@ -4,8 +4,8 @@
 
 use crate::Result;
 use crate::capture::{SyntheticCamera, scene_world};
+use crate::material::LabelClass;
 use crate::render::RenderOptions;
-use crate::surface::LabelClass;
 use carina_core::io::{PcdFormat, Precision, WriteOptions, write_pcd_with};
 use carina_core::scene::Scene;
 use carina_core::{Frame, PointCloud};

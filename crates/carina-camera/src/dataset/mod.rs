@@ -17,10 +17,10 @@ pub mod coco;
 pub mod state;
 
 use crate::capture::SyntheticCamera;
+use crate::material::{CLASS_NAMES, OBJECT_CLASSES};
 use crate::mount::{CameraMount, looking_down};
 use crate::render::{CameraView, RenderOptions, render};
 use crate::sensor::SensorModel;
-use crate::surface::{CLASS_NAMES, OBJECT_CLASSES};
 use crate::{CameraError, Result, zivid};
 use carina_core::io::capture::{PoseJson, write_depth_png, write_png};
 use carina_core::scene::{CameraResolution, Scene};

@@ -22,12 +22,31 @@
 //!
 //! Errors are [`CoreError::Io`] (cannot read/write) or [`CoreError::Parse`] naming the file and
 //! the header line/field or data element; malformed or truncated input never panics.
+//!
+//! # Bounds
+//!
+//! Files are outside data and may be truncated, corrupt or crafted. The readers hold to:
+//!
+//! * **file size**: at most [`MAX_CLOUD_FILE_BYTES`] (checked while reading, so a device file
+//!   or a FIFO is an error, not a hang or an out-of-memory abort);
+//! * **counts against bytes**: a header's point/vertex count is checked against the bytes
+//!   actually present before anything is allocated for it (binary: `count × record size` must
+//!   fit in the data; ascii: at most one entry per 2 (PCD) or 3 (PLY) bytes of data is
+//!   reserved; `binary_compressed`: the declared sizes must agree with the header and with the
+//!   largest LZF expansion of the compressed bytes). A header claiming 1.6 × 10¹⁹ points is an
+//!   error naming the field in microseconds and a few kB;
+//! * memory stays within a small multiple of the file size (≤ 32 bytes per point, plus colour);
+//! * no recursion; every count, offset and size is checked arithmetic.
+//!
+//! [`capture`] states the bounds of the capture files (images, JSON).
 
 pub mod capture;
+pub mod cloud_set;
 mod lzf;
 pub mod pcd;
 pub mod ply;
 
+pub use cloud_set::{cloud_files, read_cloud_set};
 pub use pcd::{PcdFormat, write_pcd, write_pcd_with};
 pub use ply::{PlyFormat, write_ply, write_ply_with};
 
@@ -80,6 +99,10 @@ impl Default for WriteOptions {
     }
 }
 
+/// Largest point-cloud file the readers accept (bytes): 1 GiB (a full-resolution Zivid 2+ M60
+/// capture, 2448 × 2048 points as `x y z rgb` f32, is 80 MB binary, ~250 MB ascii).
+pub const MAX_CLOUD_FILE_BYTES: u64 = 1 << 30;
+
 /// Reads a `.pcd` or `.ply` file (chosen by extension) with default [`ReadOptions`].
 pub fn read_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
     read_point_cloud_with(path, &ReadOptions::default())
@@ -99,9 +122,42 @@ pub fn read_point_cloud_with(path: impl AsRef<Path>, opts: &ReadOptions) -> Resu
             format!("must be finite and > 0, got {}", opts.scale),
         ));
     }
+    if !matches!(ext.as_deref(), Some("pcd" | "ply")) {
+        return Err(parse_err(
+            path,
+            "extension",
+            "unknown point-cloud format (expected .pcd or .ply)",
+        ));
+    }
+    let bytes = read_bytes_limited(path, MAX_CLOUD_FILE_BYTES)?;
+    read_point_cloud_bytes(path, &bytes, opts)
+}
+
+/// Parses the bytes of a `.pcd` or `.ply` file (chosen by the extension of `path`, which is
+/// otherwise used only in error messages) — the same reader as [`read_point_cloud_with`], for
+/// data that is already in memory.
+pub fn read_point_cloud_bytes(path: &Path, bytes: &[u8], opts: &ReadOptions) -> Result<PointCloud> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !(opts.scale.is_finite() && opts.scale > 0.0) {
+        return Err(parse_err(
+            path,
+            "scale",
+            format!("must be finite and > 0, got {}", opts.scale),
+        ));
+    }
+    if bytes.len() as u64 > MAX_CLOUD_FILE_BYTES {
+        return Err(parse_err(
+            path,
+            "<file>",
+            format!("larger than {MAX_CLOUD_FILE_BYTES} bytes (limit MAX_CLOUD_FILE_BYTES)"),
+        ));
+    }
     match ext.as_deref() {
-        Some("pcd") => pcd::read_pcd_bytes(path, &read_bytes(path)?, opts),
-        Some("ply") => ply::read_ply_bytes(path, &read_bytes(path)?, opts),
+        Some("pcd") => pcd::read_pcd_bytes(path, bytes, opts),
+        Some("ply") => ply::read_ply_bytes(path, bytes, opts),
         _ => Err(parse_err(
             path,
             "extension",
@@ -110,11 +166,27 @@ pub fn read_point_cloud_with(path: impl AsRef<Path>, opts: &ReadOptions) -> Resu
     }
 }
 
-fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|source| CoreError::Io {
+/// Reads at most `limit` bytes of `path`; a longer file is a [`CoreError::Parse`] naming the
+/// limit (read through `take`, so device files and FIFOs cannot make it hang or exhaust memory).
+pub(crate) fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let io_err = |source| CoreError::Io {
         path: path.to_path_buf(),
         source,
-    })
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_err)?;
+    if bytes.len() as u64 > limit {
+        return Err(parse_err(
+            path,
+            "<file>",
+            format!("larger than {limit} bytes (the reader's limit)"),
+        ));
+    }
+    Ok(bytes)
 }
 
 pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -3,6 +3,9 @@
 //! Every table rejects unknown fields. [`Scene::load`] reports parse errors with the file and
 //! the dotted field path (`tissue.tumor.diameter_m`), then [`Scene::validate`] checks ranges.
 //! Relative paths inside a scene (URDF files) are resolved against the scene file's folder.
+//!
+//! **Bounds.** A scene file is read up to [`MAX_SCENE_BYTES`] (a shipped scene is ~2 KB); the
+//! TOML parser is fed only that much. Errors name the file and the field, never panic.
 
 mod cell;
 mod procedure;
@@ -20,6 +23,9 @@ pub use tissue::{BaseBlockConfig, TissueConfig, TracheaConfig, TumorConfig};
 use crate::{CoreError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// Largest scene file accepted (bytes).
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
 
 /// A cell + tissue-model description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,9 +72,11 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
+        let bytes = crate::io::read_bytes_limited(path, MAX_SCENE_BYTES)?;
+        let text = String::from_utf8(bytes).map_err(|e| CoreError::Parse {
             path: path.to_path_buf(),
-            source,
+            field: "<toml syntax>".into(),
+            message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
         let mut scene = Self::parse_str(&text, path)?;
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();

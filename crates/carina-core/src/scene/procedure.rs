@@ -95,6 +95,8 @@ pub struct PlannerConfig {
     pub surface_model: String,
     /// Use the outlier-resistant surface fit.
     pub robust_fit: bool,
+    /// How far the gripper tensions the tumor after each cut (m); 0 = no tension.
+    pub tension_per_cut_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -105,6 +107,7 @@ impl Default for PlannerConfig {
             pitch_rad: 28.3_f64.to_radians(),
             surface_model: "poly55".into(),
             robust_fit: true,
+            tension_per_cut_m: 0.003,
         }
     }
 }
@@ -115,7 +118,8 @@ impl PlannerConfig {
         if self.cuts == 0 || self.cuts > 50 {
             return Err(CoreError::invalid(ctx, "planner.cuts", "must be in 1..=50"));
         }
-        finite(ctx, "planner.offset_m", &[self.offset_m])?;
+        // A path below the fitted surface cuts into the trachea wall (issue #13).
+        non_negative(ctx, "planner.offset_m", self.offset_m)?;
         if self.pitch_rad.abs() >= std::f64::consts::FRAC_PI_2 {
             return Err(CoreError::invalid(
                 ctx,
@@ -134,7 +138,7 @@ impl PlannerConfig {
                 format!("unknown model `{}` (expected polyMN)", self.surface_model),
             ));
         }
-        Ok(())
+        non_negative(ctx, "planner.tension_per_cut_m", self.tension_per_cut_m)
     }
 }
 

@@ -2,9 +2,7 @@ use super::*;
 use std::io::Write;
 
 fn shipped(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes")
-        .join(name)
+    crate::fixtures::workspace_root().join("scenes").join(name)
 }
 
 fn write_temp(text: &str) -> tempfile::NamedTempFile {
@@ -82,6 +80,18 @@ fn impossible_dimensions_name_the_field() {
         ),
         ("power_w = 24.0", "power_w = -1.0", "cautery.power_w"),
         ("cuts = 6", "cuts = 0", "planner.cuts"),
+        // A path below the fitted surface would cut into the wall (issue #13).
+        ("offset_m = 0.001", "offset_m = -0.001", "planner.offset_m"),
+        (
+            "offset_m = 0.001",
+            "offset_m = 0.001\ntension_per_cut_m = -0.003",
+            "planner.tension_per_cut_m",
+        ),
+        (
+            "offset_m = 0.001",
+            "offset_m = 0.001\ntension_per_cut_m = inf",
+            "planner.tension_per_cut_m",
+        ),
         (
             "surface_model = \"poly55\"",
             "surface_model = \"spline\"",
@@ -107,6 +117,7 @@ fn defaults_fill_optional_tables() {
     s.validate().unwrap();
     assert_eq!(s.cautery.power_w, 24.0);
     assert_eq!(s.planner.cuts, 6);
+    assert_eq!(s.planner.tension_per_cut_m, 0.003);
     assert!((s.planner.pitch_rad.to_degrees() - 28.3).abs() < 1e-9);
     assert_eq!(s.tissue.voxel_size_m, 0.00025);
     assert!(s.errors.hand_eye.is_zero());

@@ -2,7 +2,7 @@
 
 use super::joint::check_velocities;
 use super::sample_times;
-use crate::arm::Arm;
+use crate::arm::ArmModel;
 use crate::{KinematicsError, Result};
 use carina_core::pose::pose_distance;
 use carina_core::{Pose, Trajectory, TrajectoryPoint};
@@ -47,7 +47,7 @@ impl Default for CartesianLineSpec {
 /// (branch change), a finite-difference or Jacobian joint velocity exceeds its limit, or the
 /// Jacobian is singular.
 pub fn cartesian_line(
-    arm: &Arm,
+    arm: &ArmModel,
     base_from_tcp_start: &Pose,
     base_from_tcp_end: &Pose,
     q_start: &[f64; 6],

@@ -1,26 +1,26 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
-use carina_kinematics::Arm;
+use carina_kinematics::ArmModel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 
 /// The repository's `urdf/` folder.
 pub fn urdf_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../urdf")
+    carina_core::fixtures::urdf_dir()
 }
 
-pub fn ur10e() -> Arm {
-    Arm::ur10e_from_urdf(urdf_dir().join("ur10e.urdf"), None).unwrap()
+pub fn ur10e() -> ArmModel {
+    ArmModel::ur10e_from_urdf(urdf_dir().join("ur10e.urdf"), None).unwrap()
 }
 
-pub fn ur5() -> Arm {
-    Arm::ur5_from_urdf(urdf_dir().join("ur5.urdf"), None).unwrap()
+pub fn ur5() -> ArmModel {
+    ArmModel::ur5_from_urdf(urdf_dir().join("ur5.urdf"), None).unwrap()
 }
 
-pub fn ur10e_with_cautery() -> Arm {
-    Arm::ur10e_from_urdf(
+pub fn ur10e_with_cautery() -> ArmModel {
+    ArmModel::ur10e_from_urdf(
         urdf_dir().join("ur10e.urdf"),
         Some(&urdf_dir().join("cautery_tool.urdf")),
     )
@@ -28,7 +28,7 @@ pub fn ur10e_with_cautery() -> Arm {
 }
 
 /// Uniform random joints within the arm's limits.
-pub fn random_q(rng: &mut ChaCha8Rng, arm: &Arm) -> [f64; 6] {
+pub fn random_q(rng: &mut ChaCha8Rng, arm: &ArmModel) -> [f64; 6] {
     let l = arm.limits();
     std::array::from_fn(|i| rng.random_range(l.lower_rad[i]..l.upper_rad[i]))
 }

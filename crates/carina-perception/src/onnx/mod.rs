@@ -4,9 +4,14 @@
 //! ONNX Runtime is loaded at run time from a shared library ([`find_onnxruntime`]); nothing is
 //! downloaded. One process holds one ONNX Runtime environment, so every [`OnnxPerception`] of a
 //! process must use the same library file.
+//!
+//! Before a model file reaches ONNX Runtime, [`model_file::check_model_file`] reads it within
+//! bounds (size, protobuf lengths) and checks its interface and metadata in Rust.
 
+pub mod model_file;
 mod preprocess;
 
+pub use model_file::{MAX_MODEL_BYTES, ModelFileInfo, check_model_bytes, check_model_file};
 pub use preprocess::{HeightNorm, features};
 
 use crate::classmap::{ClassMap, class_id};
@@ -189,6 +194,8 @@ impl OnnxPerception {
                 "no such file (regenerate with `make models`)".into(),
             ));
         }
+        // The file's structure, interface and metadata are checked before native code sees it.
+        model_file::check_model_file(model_path)?;
         let env = environment(ort_dylib)?;
         let session = Session::builder(&env)
             .map_err(|e| model_err("session", e.to_string()))?

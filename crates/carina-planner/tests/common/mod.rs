@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 /// The repository root (the URDFs and scenes live there).
 pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    carina_core::fixtures::workspace_root()
 }
 
 /// splitmix64: a small deterministic generator (tests only).

@@ -11,7 +11,7 @@ use crate::robot::{PhysRobot, RobotSpec, TOOL_PREFIX, merge_tool, read_urdf};
 use crate::{Result, SimError};
 use carina_core::scene::Scene;
 use carina_core::{Pose, pose::pose_from_xyz_rpy};
-use carina_kinematics::Arm as KinArm;
+use carina_kinematics::ArmModel;
 use carina_tissue::TissueModel;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -33,7 +33,7 @@ pub const GRIP_POINT_IN_GRIPPER_BASE: [f64; 3] = [-0.03, 0.0, -0.005];
 /// A loaded arm before insertion: URDF robot (arm + tool merged), kinematics, base.
 struct ArmParts {
     robot: urdf_rs::Robot,
-    kin: KinArm,
+    kin: ArmModel,
 }
 
 fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts> {
@@ -41,9 +41,9 @@ fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts>
     let tool = read_urdf(tool_urdf)?;
     let robot = merge_tool(&arm, arm_urdf, "wrist_3_link", &tool, tool_urdf, "flange")?;
     let kin = if ur10e {
-        KinArm::ur10e_from_urdf(arm_urdf, Some(tool_urdf))?
+        ArmModel::ur10e_from_urdf(arm_urdf, Some(tool_urdf))?
     } else {
-        KinArm::ur5_from_urdf(arm_urdf, Some(tool_urdf))?
+        ArmModel::ur5_from_urdf(arm_urdf, Some(tool_urdf))?
     };
     Ok(ArmParts { robot, kin })
 }

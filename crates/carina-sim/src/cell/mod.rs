@@ -15,7 +15,7 @@ pub use hooks::{PairFilter, adjacent_links};
 use crate::robot::{PhysRobot, ServoGains};
 use carina_core::scene::{CauteryConfig, InjectedErrors};
 use carina_core::{JointLimits, JointState, Pose};
-use carina_kinematics::Arm as KinArm;
+use carina_kinematics::ArmModel;
 use carina_tissue::TissueModel;
 use motion::ArmMotion;
 use nalgebra::{Point3, Vector3};
@@ -147,7 +147,7 @@ pub struct Calibration {
 
 struct SimArmState {
     id: ArmId,
-    kin: KinArm,
+    kin: ArmModel,
     limits: JointLimits,
     world_from_base: Pose,
     phys: PhysRobot,
@@ -228,7 +228,7 @@ impl SimCell {
     }
 
     /// The kinematic model of an arm (with its tool / camera mount as tcp).
-    pub fn kinematics(&self, id: ArmId) -> &KinArm {
+    pub fn kinematics(&self, id: ArmId) -> &ArmModel {
         &self.arm(id).kin
     }
 

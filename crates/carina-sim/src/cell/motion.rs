@@ -1,6 +1,7 @@
 //! Trajectory execution of one arm: the active motion, its status, the servo set-points.
 
 use carina_core::{JointLimits, Trajectory};
+use carina_hal::motion::MotionTracker;
 use carina_hal::{MotionId, MotionStatus};
 
 /// How close (rad) every joint must be to the final sample before a motion counts as done.
@@ -10,26 +11,14 @@ pub const SETTLE_TIMEOUT_S: f64 = 2.0;
 /// Joint velocity above this multiple of the limit is a fault.
 pub const VELOCITY_FAULT_FACTOR: f64 = 1.2;
 
-/// A trajectory being executed.
-#[derive(Debug, Clone)]
-pub struct Motion {
-    /// Its id.
-    pub id: MotionId,
-    /// The samples.
-    pub trajectory: Trajectory,
-    /// Physics step at which it started (its t = 0).
-    pub start_step: u64,
-    /// Current status.
-    pub status: MotionStatus,
-}
+/// A trajectory being executed; `start` is the physics step at which it started (its t = 0).
+pub type Motion = carina_hal::motion::Motion<u64>;
 
 /// What an arm is doing.
 #[derive(Debug, Clone)]
 pub struct ArmMotion {
-    /// The latest motion (older ones were superseded and read as `Stopped`).
-    pub motion: Option<Motion>,
-    /// Next id to hand out.
-    pub next_id: u64,
+    /// Its motions (hal's bookkeeping: the latest one, ids, superseded ones read `Stopped`).
+    pub motions: MotionTracker<u64>,
     /// Hold position when no motion runs.
     pub hold_q: Vec<f64>,
     /// Active fault, if any (the arm holds still and refuses motions until cleared).
@@ -40,8 +29,7 @@ impl ArmMotion {
     /// An idle arm holding `q`.
     pub fn new(q: Vec<f64>) -> Self {
         Self {
-            motion: None,
-            next_id: 1,
+            motions: MotionTracker::new(),
             hold_q: q,
             fault: None,
         }
@@ -49,37 +37,17 @@ impl ArmMotion {
 
     /// Status of motion `id`, or `None` when the id was never issued.
     pub fn status(&self, id: MotionId) -> Option<MotionStatus> {
-        match &self.motion {
-            Some(m) if m.id == id => Some(m.status.clone()),
-            _ if id.0 > 0 && id.0 < self.next_id => Some(MotionStatus::Stopped),
-            _ => None,
-        }
+        self.motions.status(id)
     }
 
     /// Starts a motion at `step` (supersedes a running one).
     pub fn start(&mut self, trajectory: Trajectory, step: u64) -> MotionId {
-        let id = MotionId(self.next_id);
-        self.next_id += 1;
-        if let Some(old) = self.motion.as_mut()
-            && !old.status.is_terminal()
-        {
-            old.status = MotionStatus::Stopped;
-        }
-        self.motion = Some(Motion {
-            id,
-            trajectory,
-            start_step: step,
-            status: MotionStatus::Running { progress: 0.0 },
-        });
-        id
+        self.motions.start(trajectory, step)
     }
 
     /// Stops the running motion (holding `q_now`); idempotent.
     pub fn stop(&mut self, q_now: &[f64]) {
-        if let Some(m) = self.motion.as_mut()
-            && !m.status.is_terminal()
-        {
-            m.status = MotionStatus::Stopped;
+        if self.motions.end(MotionStatus::Stopped) {
             self.hold_q = q_now.to_vec();
         }
     }
@@ -90,27 +58,21 @@ impl ArmMotion {
             self.fault = Some(reason.to_string());
             self.hold_q = q_now.to_vec();
         }
-        if let Some(m) = self.motion.as_mut()
-            && !m.status.is_terminal()
-        {
-            m.status = MotionStatus::Faulted {
-                reason: reason.to_string(),
-            };
-        }
+        self.motions.end(MotionStatus::Faulted {
+            reason: reason.to_string(),
+        });
     }
 
     /// The running motion, if any.
     pub fn running(&self) -> Option<&Motion> {
-        self.motion
-            .as_ref()
-            .filter(|m| matches!(m.status, MotionStatus::Running { .. }))
+        self.motions.running()
     }
 
     /// Servo set-point (positions, velocities) for time `step` (the end of the next physics
     /// step).
     pub fn setpoint(&self, step: u64, dt_s: f64) -> (Vec<f64>, Vec<f64>) {
         if let Some(m) = self.running() {
-            let t = (step.saturating_sub(m.start_step)) as f64 * dt_s;
+            let t = (step.saturating_sub(m.start)) as f64 * dt_s;
             return sample(&m.trajectory, t);
         }
         let n = self.hold_q.len();
@@ -120,11 +82,8 @@ impl ArmMotion {
     /// Updates the running motion's status after a step ending at `step`, given the actual
     /// joint positions. Returns a fault reason when the motion failed to settle.
     pub fn update(&mut self, step: u64, dt_s: f64, q: &[f64]) -> Option<String> {
-        let m = self.motion.as_mut()?;
-        if !matches!(m.status, MotionStatus::Running { .. }) {
-            return None;
-        }
-        let t = (step.saturating_sub(m.start_step)) as f64 * dt_s;
+        let m = self.motions.running_mut()?;
+        let t = (step.saturating_sub(m.start)) as f64 * dt_s;
         let duration = m.trajectory.duration_s();
         if t < duration {
             m.status = MotionStatus::Running {

@@ -5,7 +5,7 @@ use super::world::{tissue_collider, tissue_field};
 use super::{ArmId, Owner, SimCell, SimEvent, to6};
 use crate::{Result, SimError};
 use carina_core::{Pose, Trajectory};
-use carina_hal::dummy::{check_power, check_retraction, check_start};
+use carina_hal::checks::{check_power, check_retraction, check_start};
 use carina_hal::{HalError, MotionId, MotionStatus};
 use carina_tissue::{Material, RetractSpec};
 use nalgebra::{Point3, Translation3, Vector3};

@@ -103,14 +103,22 @@ pub fn tissue_field(tissue: &TissueModel) -> TissueField {
     let o = grid.origin_m();
     let b = HEIGHTFIELD_BLOCK_VOXELS;
     let (bx, by) = (nx.div_ceil(b).max(1), ny.div_ceil(b).max(1));
-    // Top voxel index + 1 per column (0 = empty).
+    // Top voxel index + 1 per column (0 = empty): the first tissue voxel met scanning the
+    // z slices downward (contiguous in storage, unlike a column), stopping once every column
+    // has its top.
     let mut tops = vec![0usize; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            tops[i + nx * j] = (0..nz)
-                .rev()
-                .find(|&k| grid.is_occupied(i, j, k))
-                .map_or(0, |k| k + 1);
+    let voxels = grid.voxels();
+    let mut open = nx * ny;
+    for k in (0..nz).rev() {
+        if open == 0 {
+            break;
+        }
+        let slice = &voxels[nx * ny * k..][..nx * ny];
+        for (t, v) in tops.iter_mut().zip(slice) {
+            if *t == 0 && v.material().is_tissue() {
+                *t = k + 1;
+                open -= 1;
+            }
         }
     }
     // Heights at the (bx + 1) × (by + 1) block corners: the max over the blocks touching a

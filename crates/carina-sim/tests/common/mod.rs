@@ -7,12 +7,10 @@ use carina_hal::MotionStatus;
 use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_sim::{ArmId, SimCell};
 use nalgebra::Translation3;
-use std::path::PathBuf;
 
 /// A shipped scene by name (`model_1`).
 pub fn scene(name: &str) -> Scene {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"));
-    Scene::load(&p).unwrap()
+    Scene::load(carina_core::fixtures::scene_path(name)).unwrap()
 }
 
 /// The first six joints as an array.

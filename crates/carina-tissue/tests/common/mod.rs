@@ -9,9 +9,7 @@ use std::path::PathBuf;
 pub const DT_S: f64 = 1.0 / 240.0;
 
 pub fn scene_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes")
-        .join(format!("{name}.toml"))
+    carina_core::fixtures::scene_path(name)
 }
 
 pub fn scene(name: &str) -> Scene {

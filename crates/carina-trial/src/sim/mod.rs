@@ -5,6 +5,7 @@
 pub mod expert;
 pub mod observer;
 pub mod perception;
+pub mod record;
 pub mod truth;
 
 use crate::{PerceptionChoice, Result, TrialOptions, TrialOutcome, create_out};
@@ -16,7 +17,7 @@ use carina_sim::cell::ArmId;
 use carina_tissue::{CutGoal, OutcomeSummary};
 use carina_workflow::{
     CaptureWriter, Devices, IouSummary, Observers, Perception, ProcedureConfig, Progress,
-    WorkflowSummary, write_cycles_csv, write_json,
+    RecordKeeper, WorkflowSummary, write_cycles_csv, write_json,
 };
 use expert::SimExpert;
 use nalgebra::Point3;
@@ -60,6 +61,44 @@ pub struct SimSummary {
     pub wall_time_s: f64,
     /// Faults and safety events of the cell.
     pub events: Vec<String>,
+    /// The state the run left the cell in, measured over [`SETTLE`] after it ended.
+    pub final_state: FinalState,
+}
+
+/// What the cell was doing when the run had ended: how a fault, a stop request or a panic left
+/// it (the cautery must be off and the arm still).
+#[derive(Debug, Clone, Serialize)]
+pub struct FinalState {
+    /// Cautery power as the device reports it (W).
+    pub cautery_power_w: f64,
+    /// The UR10e's fastest joint speed over [`SETTLE`] (its displacement over the window, rad,
+    /// divided by the window, s): zero for an arm at rest, whatever its servo jitter.
+    pub ur10e_joint_speed_rad_per_s: f64,
+}
+
+/// The window over which the cell's final state is measured, once the run has ended (simulated
+/// time): a stopped arm is brought to rest within a few servo periods, so its joints should
+/// not move over a quarter second; one still cutting at 2 mm/s turns its joints by ~1e-3 rad.
+const SETTLE: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// Measures [`FinalState`] through the hal traits, so it reads as it would on any backend: the
+/// cautery's power, and the UR10e's joint positions at the start and the end of [`SETTLE`].
+pub fn final_state(
+    cautery: &dyn carina_hal::Cautery,
+    arm: &dyn carina_hal::Arm,
+    clock: &dyn carina_hal::Clock,
+) -> carina_hal::Result<FinalState> {
+    let q0 = arm.joint_state()?.positions_rad;
+    clock.sleep(SETTLE);
+    let q1 = arm.joint_state()?.positions_rad;
+    let moved = q0
+        .iter()
+        .zip(&q1)
+        .fold(0.0_f64, |m, (a, b)| m.max((b - a).abs()));
+    Ok(FinalState {
+        cautery_power_w: cautery.power_w()?,
+        ur10e_joint_speed_rad_per_s: moved / SETTLE.as_secs_f64(),
+    })
 }
 
 /// One finished sim trial, as a study aggregates it.
@@ -79,7 +118,8 @@ pub struct SimTrial {
 const TRUTH_PERCEPTION: &str = "ground truth (the simulated camera's labels)";
 
 /// Loads the scene of `scene_path`, runs the trial and writes `summary.json`, `cycles.csv` (and
-/// the captures) into the output folder (default `sim_results/trial_<scene>`).
+/// the captures, and with `opts.record` the rerun recording) into the output folder (default
+/// `sim_results/trial_<scene>`).
 pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let scene = Scene::load(scene_path)?;
     let out = opts
@@ -120,6 +160,37 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
 /// `cycles.csv` (and, with `opts.captures`, the captures) into `out`; `scene_file` says where the
 /// scene came from. With `opts.quiet` nothing is printed.
 pub fn run_scene(
+    scene: Scene,
+    scene_file: &str,
+    out: &Path,
+    opts: &TrialOptions,
+) -> Result<SimTrial> {
+    let (name, seed) = (scene.name.clone(), scene.seed);
+    match crate::catch_panic(|| run_scene_inner(scene, scene_file, out, opts)) {
+        Ok(r) => r,
+        Err(message) => {
+            // A panic outside the workflow (the workflow's own are caught inside): the folder
+            // still says what happened.
+            let error = format!("internal error (panic): {message}");
+            let stub = serde_json::json!({
+                "scene": name,
+                "scene_file": scene_file,
+                "seed": seed,
+                "backend": "sim",
+                "workflow": { "completed": false },
+                "error": error,
+            });
+            create_out(out)?;
+            write_json(&out.join("summary.json"), &stub)?;
+            Err(crate::TrialError::Refused(format!(
+                "{error} (summary in {})",
+                out.display()
+            )))
+        }
+    }
+}
+
+fn run_scene_inner(
     mut scene: Scene,
     scene_file: &str,
     out: &Path,
@@ -144,7 +215,9 @@ pub fn run_scene(
     };
     let model_name = model
         .as_ref()
-        .map_or(TRUTH_PERCEPTION.to_string(), |(_, p)| p.display().to_string());
+        .map_or(TRUTH_PERCEPTION.to_string(), |(_, p)| {
+            p.display().to_string()
+        });
     say(format!(
         "[1/3] building the simulated cell for {} (perception: {model_name}) ...",
         scene.name,
@@ -160,8 +233,7 @@ pub fn run_scene(
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
     };
-    let mut cfg =
-        ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
+    let mut cfg = ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
     // Where the jaws were clamped: a cell fact, like the tissue pose.
     let g = carina_sim::cell::GRIP_POINT_IN_GRIPPER_BASE;
     let grip_in_world =
@@ -181,6 +253,7 @@ pub fn run_scene(
         gripper: &backend.gripper,
         clock: &backend.clock,
         supervisor,
+        interrupt: &opts.interrupt,
     };
     let goal = CutGoal {
         offset_m: scene.planner.offset_m,
@@ -191,12 +264,26 @@ pub fn run_scene(
     let mut captures = CaptureWriter::new(&out, false);
     let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea);
     truth.quiet = opts.quiet;
-    let mut observers = Observers::new();
+    // The rerun recording, beside the other writers: failing to start or write it loses
+    // nothing else and is reported like a lost capture.
+    let (mut recording, mut recording_error) = (None, None);
+    if opts.record {
+        match record::SimRecording::start(&out, &backend, &camera, &expert, goal, cfg.power_w) {
+            Ok(r) => recording = Some(r),
+            Err(e) => recording_error = Some(format!("starting the recording: {e}")),
+        }
+    }
+    let mut keeper = RecordKeeper::default();
+    let mut observers = Observers::new().with(&mut keeper);
     if !opts.quiet {
         observers = observers.with(&mut progress);
     }
     if opts.captures {
         observers = observers.with(&mut captures);
+    }
+    if let Some(r) = recording.as_mut() {
+        // Before `truth`, which stops the tip track the recording reads at the retract.
+        observers = observers.with(r);
     }
     let mut observers = observers.with(&mut truth);
     say(format!(
@@ -214,8 +301,13 @@ pub fn run_scene(
             segmenter: &truth_perception,
         },
     };
-    let report = carina_workflow::run(dev, perception, &cell, &cfg, &mut observers)?;
+    let result =
+        crate::catch_panic(|| carina_workflow::run(dev, perception, &cell, &cfg, &mut observers));
     drop(observers);
+    let report = crate::report_of(result, &keeper, &dev)?;
+    recording_error = recording
+        .and_then(record::SimRecording::finish)
+        .or(recording_error);
 
     say("[3/3] measuring the outcome ...".into());
     let (outcome, sim_time_s, events) = backend.with_cell(|c| {
@@ -229,6 +321,8 @@ pub fn run_scene(
         )
     });
     let truths = truth.truths;
+    // Every metric above was taken when the run ended; the final state is measured after it.
+    let final_state = final_state(&backend.cautery, &backend.ur10e, &backend.clock)?;
     let summary = SimSummary {
         scene: scene.name.clone(),
         scene_file: scene_file.to_string(),
@@ -248,6 +342,7 @@ pub fn run_scene(
         sim_time_s,
         wall_time_s: wall.elapsed().as_secs_f64(),
         events,
+        final_state,
     };
     write_json(&out.join("summary.json"), &summary)?;
     write_cycles_csv(&out.join("cycles.csv"), &report, &truths)?;
@@ -255,6 +350,6 @@ pub fn run_scene(
         summary,
         report,
         truths,
-        observer_error: captures.error,
+        observer_error: crate::observer_errors([captures.error, recording_error]),
     })
 }

@@ -1,17 +1,16 @@
 //! Ground truth of the simulated cell, for the simulated expert and the run's metrics: the label
 //! image of the latest capture, and boxes and masks derived from it. The workflow never sees it.
 
-use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
+use carina_core::{Box2, DetectionClass, LabelClass, LabeledBox, Mask, RgbdFrame};
 use carina_hal::{Result, RgbdCamera};
 use carina_perception::mask_box;
 use carina_sim::{SimBackend, SimCamera};
 use nalgebra::Point3;
 use std::sync::Mutex;
 
-/// Label ids of `carina_camera::surface`.
-const LABEL_TRACHEA: u8 = 1;
-const LABEL_TUMOR: u8 = 2;
-const LABEL_CHAR: u8 = 3;
+const LABEL_TRACHEA: u8 = LabelClass::Trachea.id();
+const LABEL_TUMOR: u8 = LabelClass::Tumor.id();
+const LABEL_CHAR: u8 = LabelClass::Char.id();
 
 /// The label image of one capture.
 #[derive(Debug, Clone)]

@@ -1,6 +1,7 @@
-//! A fake UR controller for tests, on loopback only: RTDE (30004), the dashboard (29999) and
-//! the script port (30002), backed by a kinematic model ([`sim::Sim`]) that runs Carina's
-//! control-program protocol. Programs that do not carry Carina's header are refused.
+//! A fake UR controller for tests and examples (feature `fake`), on loopback only: RTDE
+//! (30004), the dashboard (29999) and the script port (30002), backed by a kinematic model of
+//! the controller ([`model::ControllerModel`]) that runs Carina's control-program protocol.
+//! Programs that do not carry Carina's header are refused.
 //!
 //! Bind to `127.0.0.1` with port 0 for parallel tests; bind to another `127.0.0.x` with the
 //! standard ports for clients whose ports are fixed (`ur_rtde`). Every thread ends when the
@@ -8,13 +9,13 @@
 //! [`FakeController::drop_connections`], [`FakeController::stall_outputs`],
 //! [`FakeController::inject_rtde_bytes`], [`FakeConfig::missing_fields`].
 
+pub mod model;
 mod sessions;
-pub mod sim;
 
 use crate::rtde::client::ControllerVersion;
 use crate::{Result, UrError};
 use carina_core::ForwardKinematics;
-use sim::Sim;
+use model::ControllerModel;
 use std::collections::BTreeMap;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
@@ -36,7 +37,8 @@ pub struct FakeConfig {
     pub script_port: u16,
     /// Initial joints (rad).
     pub initial_q: [f64; 6],
-    /// Joint speed limits (rad/s).
+    /// Joint speed limits (rad/s): the controller's side of the limits. [`FakeConfig::for_arm`]
+    /// takes them from the arm's URDF, as the host's guards do; the default is the UR10e's.
     pub max_qd: [f64; 6],
     /// Forward kinematics for `actual_TCP_pose`.
     pub kinematics: Option<Arc<dyn ForwardKinematics>>,
@@ -70,8 +72,25 @@ impl Default for FakeConfig {
     }
 }
 
+impl FakeConfig {
+    /// A controller for the arm `model` (loaded from its URDF) at rest at `initial_q`: its
+    /// forward kinematics give `actual_TCP_pose` and its joint speed limits are the
+    /// controller's, the same URDF limits the host's guards enforce. Ports are ephemeral on
+    /// 127.0.0.1.
+    pub fn for_arm(model: Arc<carina_kinematics::ArmModel>, initial_q: [f64; 6]) -> Self {
+        let v = &model.limits().max_velocity_rad_per_s;
+        let max_qd = std::array::from_fn(|i| v.get(i).copied().unwrap_or(f64::INFINITY));
+        Self {
+            initial_q,
+            max_qd,
+            kinematics: Some(model),
+            ..Self::default()
+        }
+    }
+}
+
 pub(crate) struct Ctl {
-    pub(crate) sim: Mutex<Sim>,
+    pub(crate) model: Mutex<ControllerModel>,
     pub(crate) cfg: FakeConfig,
     pub(crate) stop: AtomicBool,
     /// Sessions compare against this to learn they must drop.
@@ -84,8 +103,8 @@ pub(crate) struct Ctl {
 }
 
 impl Ctl {
-    pub(crate) fn sim(&self) -> MutexGuard<'_, Sim> {
-        self.sim.lock().unwrap_or_else(|e| e.into_inner())
+    pub(crate) fn model(&self) -> MutexGuard<'_, ControllerModel> {
+        self.model.lock().unwrap_or_else(|e| e.into_inner())
     }
     pub(crate) fn stopped(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
@@ -127,7 +146,11 @@ impl FakeController {
         };
         let (rtde, dashboard, script) = (addr(&lr)?, addr(&ld)?, addr(&ls)?);
         let ctl = Arc::new(Ctl {
-            sim: Mutex::new(Sim::new(cfg.initial_q, cfg.max_qd, cfg.kinematics.clone())),
+            model: Mutex::new(ControllerModel::new(
+                cfg.initial_q,
+                cfg.max_qd,
+                cfg.kinematics.clone(),
+            )),
             cfg,
             stop: AtomicBool::new(false),
             epoch: AtomicU64::new(0),
@@ -171,24 +194,24 @@ impl FakeController {
         self.script
     }
 
-    /// Runs `f` on the simulated robot (read its state, or change it).
-    pub fn with_sim<T>(&self, f: impl FnOnce(&mut Sim) -> T) -> T {
-        f(&mut self.ctl.sim())
+    /// Runs `f` on the controller's model (read its state, or change it).
+    pub fn with_model<T>(&self, f: impl FnOnce(&mut ControllerModel) -> T) -> T {
+        f(&mut self.ctl.model())
     }
 
     /// Joint positions now.
     pub fn q(&self) -> [f64; 6] {
-        self.ctl.sim().q
+        self.ctl.model().q
     }
 
     /// Digital output bits now (standard 0–7, configurable 8–15).
     pub fn digital_outputs(&self) -> u16 {
-        self.ctl.sim().digital_out
+        self.ctl.model().digital_out
     }
 
-    /// Raises a protective stop (`sim::SAFETY_PROTECTIVE_STOP`) or safeguard stop.
+    /// Raises a protective stop (`model::SAFETY_PROTECTIVE_STOP`) or safeguard stop.
     pub fn safety_stop(&self, mode: i32) {
-        self.ctl.sim().safety_stop(mode);
+        self.ctl.model().safety_stop(mode);
     }
 
     /// Closes every open connection (new ones are accepted).

@@ -1,8 +1,8 @@
 //! The fake controller's threads: the 500 Hz step loop, acceptors and one thread per session.
 
 use super::Ctl;
-use super::sim::{SAFETY_NORMAL, SAFETY_PROTECTIVE_STOP, Sim};
-use crate::config::OutputKind;
+use super::model::{ControllerModel, SAFETY_NORMAL, SAFETY_PROTECTIVE_STOP};
+use crate::digital_out::OutputKind;
 use crate::rtde::fields::{Direction, lookup};
 use crate::rtde::{
     CONTROL_PACKAGE_PAUSE, CONTROL_PACKAGE_SETUP_INPUTS, CONTROL_PACKAGE_SETUP_OUTPUTS,
@@ -28,7 +28,7 @@ pub(crate) fn step_loop(ctl: Arc<Ctl>) {
     let period = Duration::from_secs_f64(dt);
     let mut next = Instant::now();
     while !ctl.stopped() {
-        ctl.sim().step(dt);
+        ctl.model().step(dt);
         next += period;
         let now = Instant::now();
         if next > now {
@@ -86,7 +86,7 @@ fn reg(name: &str, prefix: &str) -> Option<usize> {
 }
 
 /// The value of an output field, from the simulated robot.
-fn output_value(sim: &Sim, name: &str, t: FieldType) -> Value {
+fn output_value(sim: &ControllerModel, name: &str, t: FieldType) -> Value {
     let pose = || Value::Vector6d(sim.tcp_pose().0);
     let playing = sim.runtime_state == 2;
     match name {
@@ -125,7 +125,7 @@ fn output_value(sim: &Sim, name: &str, t: FieldType) -> Value {
     }
 }
 
-fn apply_inputs(sim: &mut Sim, recipe: &Recipe, values: &[Value]) {
+fn apply_inputs(sim: &mut ControllerModel, recipe: &Recipe, values: &[Value]) {
     let mut masks = [None::<u8>, None];
     let mut vals = [None::<u8>, None];
     for (name, v) in recipe.names.iter().zip(values) {
@@ -266,7 +266,7 @@ impl RtdeSession {
                 };
                 match r.decode_data(&p.payload) {
                     Ok(v) => {
-                        apply_inputs(&mut ctl.sim(), r, &v);
+                        apply_inputs(&mut ctl.model(), r, &v);
                         None
                     }
                     Err(e) => Some(text_message(&format!("rejected input: {e}"))),
@@ -374,7 +374,7 @@ fn rtde_session(ctl: Arc<Ctl>, mut s: TcpStream, epoch: u64) {
                     *due = now + *period;
                 }
                 let values: Vec<Value> = {
-                    let sim = ctl.sim();
+                    let sim = ctl.model();
                     recipe
                         .names
                         .iter()
@@ -398,7 +398,7 @@ fn rtde_session(ctl: Arc<Ctl>, mut s: TcpStream, epoch: u64) {
         .retain(|_, v| *v != sess.id);
 }
 
-fn dashboard_reply(sim: &mut Sim, cmd: &str) -> String {
+fn dashboard_reply(sim: &mut ControllerModel, cmd: &str) -> String {
     let safety = match sim.safety_mode {
         1 => "NORMAL",
         3 => "PROTECTIVE_STOP",
@@ -478,7 +478,7 @@ fn dashboard_session(ctl: Arc<Ctl>, s: TcpStream, epoch: u64) {
                     let _ = w.write_all(b"Disconnected\n");
                     break;
                 }
-                let reply = dashboard_reply(&mut ctl.sim(), &cmd);
+                let reply = dashboard_reply(&mut ctl.model(), &cmd);
                 if w.write_all(format!("{reply}\n").as_bytes()).is_err() {
                     break;
                 }
@@ -505,7 +505,7 @@ fn script_session(ctl: Arc<Ctl>, mut s: TcpStream, epoch: u64) {
     let submit = |buf: &mut Vec<u8>| {
         if !buf.is_empty() {
             let text = String::from_utf8_lossy(buf).into_owned();
-            ctl.sim().receive_program(&text);
+            ctl.model().receive_program(&text);
             buf.clear();
         }
     };

@@ -4,14 +4,15 @@ use super::state::{
     self, ROBOT_MODE_RUNNING, RUNTIME_PLAYING, RobotState, SAFETY_NORMAL, robot_mode_name,
     runtime_state_name, safety_mode_name,
 };
-use crate::config::{DigitalOutput, OutputKind};
 use crate::dashboard::DashboardClient;
+use crate::digital_out::{DigitalOutput, OutputKind};
 use crate::rtde::client::{ControllerVersion, RtdeClient, send_on};
 use crate::rtde::{DATA_PACKAGE, PacketReader, Recipe, Value};
 use crate::script::{self, Command, ProgramParams, ProgramStatus};
 use crate::{Result, UrError};
 use carina_core::{JointLimits, JointState, Trajectory};
-use carina_hal::dummy::check_start;
+use carina_hal::checks::check_start;
+use carina_hal::motion::MotionTracker;
 use carina_hal::{Arm, HalError, MotionId, MotionStatus};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -84,24 +85,13 @@ impl LinkConfig {
     }
 }
 
-/// A motion the writer streams.
-#[derive(Debug, Clone)]
-pub struct Motion {
-    /// Its id.
-    pub id: MotionId,
-    trajectory: Trajectory,
-    start: Instant,
-    /// Its status.
-    pub status: MotionStatus,
-}
-
 struct Shared {
     state: Option<RobotState>,
     last_rx: Instant,
     fault: Option<String>,
     program_expected: bool,
-    motion: Option<Motion>,
-    next_id: u64,
+    /// The motions the writer streams (started at host instants).
+    motions: MotionTracker<Instant>,
     seq: i32,
     cmd: Command,
     q_cmd: [f64; 6],
@@ -175,13 +165,9 @@ impl Inner {
         }
         let reason = format!("{}: {reason}", self.cfg.name);
         sh.out = [0, 0];
-        if let Some(m) = sh.motion.as_mut()
-            && !m.status.is_terminal()
-        {
-            m.status = MotionStatus::Faulted {
-                reason: reason.clone(),
-            };
-        }
+        sh.motions.end(MotionStatus::Faulted {
+            reason: reason.clone(),
+        });
         sh.fault = Some(reason);
         Self::new_command(sh, Command::Stopj);
         self.send(sh);
@@ -243,10 +229,9 @@ impl Inner {
 
     fn advance_motion(&self, sh: &mut Shared, now: Instant) {
         let period = self.cfg.command_period.as_secs_f64();
-        let Some(m) = sh.motion.as_ref() else { return };
-        if m.status.is_terminal() {
+        let Some(m) = sh.motions.running() else {
             return;
-        }
+        };
         let t = now.saturating_duration_since(m.start).as_secs_f64();
         let duration = m.trajectory.duration_s();
         let Some(target) = m.trajectory.sample_positions(t + period) else {
@@ -281,7 +266,7 @@ impl Inner {
         }
         let terminal = status.is_terminal();
         let faulted = matches!(status, MotionStatus::Faulted { .. });
-        if let Some(m) = sh.motion.as_mut() {
+        if let Some(m) = sh.motions.running_mut() {
             m.status = status;
         }
         if faulted {
@@ -405,8 +390,7 @@ impl UrRobot {
                 last_rx: Instant::now(),
                 fault: None,
                 program_expected: false,
-                motion: None,
-                next_id: 1,
+                motions: MotionTracker::new(),
                 seq: 0,
                 cmd: Command::Idle,
                 time_s: 0.0,
@@ -620,38 +604,16 @@ impl Arm for UrRobot {
             .map(|s| s.actual_q)
             .ok_or_else(|| HalError::Backend(format!("{}: no state yet", cfg.name)))?;
         check_start(&cfg.limits, trajectory, &q, cfg.start_tolerance_rad)?;
-        if let Some(old) = sh.motion.as_mut()
-            && !old.status.is_terminal()
-        {
-            old.status = MotionStatus::Stopped;
-        }
-        let id = MotionId(sh.next_id);
-        sh.next_id += 1;
-        sh.motion = Some(Motion {
-            id,
-            trajectory: trajectory.clone(),
-            start: Instant::now(),
-            status: MotionStatus::Running { progress: 0.0 },
-        });
-        Ok(id)
+        Ok(sh.motions.start(trajectory.clone(), Instant::now()))
     }
 
     fn motion_status(&self, id: MotionId) -> carina_hal::Result<MotionStatus> {
-        let sh = lock(&self.inner.shared);
-        match sh.motion.as_ref() {
-            Some(m) if m.id == id => Ok(m.status.clone()),
-            _ if id.0 > 0 && id.0 < sh.next_id => Ok(MotionStatus::Stopped),
-            _ => Err(HalError::UnknownMotion(id)),
-        }
+        lock(&self.inner.shared).motions.arm_status(id)
     }
 
     fn stop(&self) -> carina_hal::Result<()> {
         let mut sh = lock(&self.inner.shared);
-        if let Some(m) = sh.motion.as_mut()
-            && !m.status.is_terminal()
-        {
-            m.status = MotionStatus::Stopped;
-        }
+        sh.motions.end(MotionStatus::Stopped);
         Inner::new_command(&mut sh, Command::Stopj);
         self.inner.send(&mut sh);
         if sh.writer_dead {

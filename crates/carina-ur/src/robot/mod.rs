@@ -11,7 +11,7 @@
 mod link;
 pub mod state;
 
-pub use link::{LinkConfig, Motion, UrRobot};
+pub use link::{LinkConfig, UrRobot};
 pub use state::RobotState;
 
 use crate::dashboard::DashboardClient;

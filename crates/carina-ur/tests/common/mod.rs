@@ -1,9 +1,8 @@
 //! Shared helpers of the integration tests: a fake controller with the UR10e model and a link.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use carina_kinematics::Arm as KinArm;
-use carina_ur::cell::ur10e_limits;
-use carina_ur::config::{DigitalOutput, OutputKind};
+use carina_kinematics::ArmModel;
+use carina_ur::digital_out::{DigitalOutput, OutputKind};
 use carina_ur::fake::{FakeConfig, FakeController};
 use carina_ur::robot::{LinkConfig, UrRobot};
 use std::f64::consts::FRAC_PI_2;
@@ -22,13 +21,13 @@ pub const GRIPPER: DigitalOutput = DigitalOutput {
 pub const HOME: [f64; 6] = [0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, 0.0];
 
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    carina_core::fixtures::workspace_root()
 }
 
-pub fn ur10e_kinematics() -> Arc<KinArm> {
+pub fn ur10e_kinematics() -> Arc<ArmModel> {
     let r = repo();
     Arc::new(
-        KinArm::ur10e_from_urdf(
+        ArmModel::ur10e_from_urdf(
             r.join("urdf/ur10e.urdf"),
             Some(&r.join("urdf/cautery_tool.urdf")),
         )
@@ -40,12 +39,22 @@ pub fn fake() -> FakeController {
     fake_with(FakeConfig::default())
 }
 
-pub fn fake_with(mut cfg: FakeConfig) -> FakeController {
-    if cfg.kinematics.is_none() {
-        cfg.kinematics = Some(ur10e_kinematics());
-    }
-    cfg.initial_q = HOME;
-    FakeController::start(cfg).expect("fake controller")
+/// A UR10e controller at [`HOME`] with the URDF model's kinematics and joint speed limits;
+/// `cfg` sets the rest.
+pub fn fake_with(cfg: FakeConfig) -> FakeController {
+    let arm = FakeConfig::for_arm(ur10e_kinematics(), HOME);
+    FakeController::start(FakeConfig {
+        kinematics: cfg.kinematics.or(arm.kinematics),
+        initial_q: HOME,
+        max_qd: arm.max_qd,
+        ..cfg
+    })
+    .expect("fake controller")
+}
+
+/// The UR10e's joint limits, from its URDF (what the cell enforces).
+pub fn ur10e_limits() -> carina_core::JointLimits {
+    ur10e_kinematics().limits().clone()
 }
 
 pub fn link(f: &FakeController) -> LinkConfig {

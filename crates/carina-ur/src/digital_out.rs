@@ -1,11 +1,80 @@
-//! The cautery and the gripper on controller digital outputs, and a manual-prompt gripper.
+//! Controller digital outputs ([`DigitalOutput`]) and the devices on them: the cautery
+//! generator keyed by an output, a two-position gripper actuator on an output, and (no output
+//! at all) the manual-prompt gripper.
 
-use crate::config::DigitalOutput;
 use crate::robot::UrRobot;
-use carina_hal::dummy::check_retraction;
+use carina_hal::checks::check_retraction;
 use carina_hal::{Cautery, Gripper, HalError, LineSource, Result, StdinLines};
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
+
+/// Which digital output bank.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutputKind {
+    /// Standard digital outputs 0–7 (`set_standard_digital_out`).
+    Standard,
+    /// Configurable digital outputs 0–7 (`set_configurable_digital_out`).
+    Configurable,
+}
+
+/// One controller digital output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DigitalOutput {
+    /// The bank.
+    pub kind: OutputKind,
+    /// Output number 0–7.
+    pub index: u8,
+}
+
+impl DigitalOutput {
+    /// `standard` or `configurable`.
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            OutputKind::Standard => "standard",
+            OutputKind::Configurable => "configurable",
+        }
+    }
+
+    /// Parses `standard:3`.
+    pub fn parse(s: &str) -> Option<Self> {
+        let (k, i) = s.split_once(':')?;
+        let kind = match k {
+            "standard" => OutputKind::Standard,
+            "configurable" => OutputKind::Configurable,
+            _ => return None,
+        };
+        let index: u8 = i.parse().ok().filter(|i| *i < 8)?;
+        Some(Self { kind, index })
+    }
+
+    /// The URScript statement that sets it.
+    pub fn urscript_set(&self, on: bool) -> String {
+        let v = if on { "True" } else { "False" };
+        format!("set_{}_digital_out({}, {v})", self.kind_name(), self.index)
+    }
+
+    /// The RTDE input fields (mask, value) that set it.
+    pub fn rtde_fields(&self) -> (&'static str, &'static str) {
+        match self.kind {
+            OutputKind::Standard => ("standard_digital_output_mask", "standard_digital_output"),
+            OutputKind::Configurable => (
+                "configurable_digital_output_mask",
+                "configurable_digital_output",
+            ),
+        }
+    }
+
+    /// Its bit in `actual_digital_output_bits` (standard 0–7, configurable 8–15).
+    pub fn bit(&self) -> u32 {
+        match self.kind {
+            OutputKind::Standard => u32::from(self.index),
+            OutputKind::Configurable => 8 + u32::from(self.index),
+        }
+    }
+}
 
 /// The electrocautery generator keyed by a digital output. Its power is set on the
 /// generator's panel; only 0 (off) and that power are accepted. The reported power follows

@@ -2,7 +2,7 @@
 //! velocity limits, the digital outputs, the safety state, and an interpreter of Carina's
 //! control-program register protocol (not of URScript in general).
 
-use crate::config::{DigitalOutput, OutputKind};
+use crate::digital_out::{DigitalOutput, OutputKind};
 use crate::script::{self, Command, ProgramParams, ProgramStatus};
 use carina_core::{ForwardKinematics, UrPose};
 use std::sync::Arc;
@@ -35,7 +35,7 @@ struct MoveJ {
 }
 
 /// The whole simulated controller state.
-pub struct Sim {
+pub struct ControllerModel {
     /// Joint positions (rad).
     pub q: [f64; 6],
     /// Joint velocities (rad/s).
@@ -76,7 +76,7 @@ pub struct Sim {
     pub watchdog_trips: u32,
 }
 
-impl Sim {
+impl ControllerModel {
     /// A robot at rest at `q`.
     pub fn new(
         q: [f64; 6],
@@ -369,7 +369,7 @@ impl Sim {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::OutputKind;
+    use crate::digital_out::OutputKind;
     use std::time::Duration;
 
     fn program() -> String {
@@ -384,7 +384,7 @@ mod tests {
 
     #[test]
     fn servo_targets_are_tracked_under_the_velocity_limit() {
-        let mut s = Sim::new([0.0; 6], [1.0; 6], None);
+        let mut s = ControllerModel::new([0.0; 6], [1.0; 6], None);
         assert!(s.receive_program(&program()));
         s.in_double[script::IN_Q[0] as usize] = 10.0;
         s.in_int[script::IN_CMD as usize] = Command::Servoj as i32;
@@ -401,7 +401,7 @@ mod tests {
 
     #[test]
     fn watchdog_ends_the_program_and_switches_the_cautery_off() {
-        let mut s = Sim::new([0.0; 6], [1.0; 6], None);
+        let mut s = ControllerModel::new([0.0; 6], [1.0; 6], None);
         assert!(s.receive_program(&program()));
         s.write_outputs(OutputKind::Standard, 0b100, 0b100);
         for _ in 0..49 {
@@ -421,7 +421,7 @@ mod tests {
 
     #[test]
     fn foreign_programs_and_other_versions_are_refused() {
-        let mut s = Sim::new([0.0; 6], [1.0; 6], None);
+        let mut s = ControllerModel::new([0.0; 6], [1.0; 6], None);
         assert!(!s.receive_program("def p():\n  movej([0,0,0,0,0,0])\nend\n"));
         assert!(!s.receive_program(&program().replacen(" v1", " v2", 1)));
         assert!(!s.play());

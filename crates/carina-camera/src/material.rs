@@ -1,4 +1,4 @@
-//! What a ray can hit, the label classes, and each surface's look.
+//! What a ray can hit and each surface's look, and the label class (`carina_core::label`) of each.
 //!
 //! Label image ids (`<stem>_label.png`, COCO `category_id`):
 //!
@@ -35,35 +35,7 @@ pub enum Surface {
     Tool = 8,
 }
 
-/// Label class ids of the label image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum LabelClass {
-    /// Background (also plate, felt, base block).
-    Background = 0,
-    /// Trachea.
-    Trachea = 1,
-    /// Tumor.
-    Tumor = 2,
-    /// Char.
-    Char = 3,
-    /// Gripper.
-    Gripper = 4,
-    /// Cautery tool.
-    Tool = 5,
-}
-
-/// Class names indexed by label id.
-pub const CLASS_NAMES: [&str; 6] = ["background", "trachea", "tumor", "char", "gripper", "tool"];
-
-/// The object classes (ids 1..=5), in id order.
-pub const OBJECT_CLASSES: [LabelClass; 5] = [
-    LabelClass::Trachea,
-    LabelClass::Tumor,
-    LabelClass::Char,
-    LabelClass::Gripper,
-    LabelClass::Tool,
-];
+pub use carina_core::label::{CLASS_NAMES, LabelClass, OBJECT_CLASSES};
 
 const DECODE: [Surface; 9] = [
     Surface::None,

@@ -1,0 +1,322 @@
+//! The trial benchmark (`carina bench trial`): one scene end to end, `repeats` times without
+//! and with captures, reported as medians: wall time per stage (the workflow's own
+//! `stage_wall_s`), simulated time over wall time, imaging frames per second and physics steps
+//! per second.
+//!
+//! **Physics steps** are the simulated time over the scene's `sim.dt_s`: the sim clock
+//! advances only by whole physics steps (`SimCell::time_s` = steps × dt), so this is the exact
+//! step count, not an estimate. "Motion stages" are reach-in, resect, retract and tension,
+//! where the arm or the gripper moves; imaging and the planning stages step the physics too
+//! while the simulated camera exposes and the planner thinks.
+
+use super::{Result, StudyError, mkdir, write_json};
+use crate::{PerceptionChoice, TrialOptions, sim};
+use carina_core::scene::Scene;
+use carina_workflow::Stage;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What to benchmark.
+#[derive(Debug, Clone)]
+pub struct BenchSpec {
+    /// The scene.
+    pub scene: PathBuf,
+    /// Runs per variant (≥ 1).
+    pub repeats: usize,
+    /// Cuts overriding the scene's.
+    pub cuts: Option<u32>,
+    /// The perception.
+    pub perception: PerceptionChoice,
+    /// Where the runs and `bench_trial.json` go.
+    pub out: PathBuf,
+    /// Print a line per run on stderr.
+    pub progress: bool,
+}
+
+/// One measured run.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRun {
+    /// Captures written.
+    pub captures: bool,
+    /// Repeat (0-based).
+    pub repeat: usize,
+    /// The trial ran to its end.
+    pub completed: bool,
+    /// Wall time of the whole trial, cell building and result writing included (s).
+    pub wall_s: f64,
+    /// Simulated time (s).
+    pub sim_s: f64,
+    /// Snapshots taken.
+    pub images: u32,
+    /// Physics steps (simulated time / dt).
+    pub physics_steps: u64,
+    /// Wall time per stage (s).
+    pub stage_wall_s: BTreeMap<String, f64>,
+    /// Simulated time per stage (s).
+    pub stage_clock_s: BTreeMap<String, f64>,
+}
+
+/// The medians of one variant (with or without captures).
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchVariant {
+    /// Captures written.
+    pub captures: bool,
+    /// Runs measured.
+    pub runs: usize,
+    /// Every run completed.
+    pub all_completed: bool,
+    /// Wall time of the trial (s, median).
+    pub wall_s: f64,
+    /// Simulated time (s; the same every run).
+    pub sim_s: f64,
+    /// Simulated seconds per wall second (median over runs).
+    pub sim_per_wall: f64,
+    /// Snapshots per run.
+    pub images: u32,
+    /// Snapshots per wall second of the imaging stage (median).
+    pub imaging_fps: f64,
+    /// Physics steps per run.
+    pub physics_steps: u64,
+    /// Physics steps per wall second of the whole trial (median).
+    pub steps_per_s: f64,
+    /// Physics steps per wall second of the motion stages (median).
+    pub motion_steps_per_s: f64,
+    /// Wall time per stage (s, median), and `workflow_total`.
+    pub stage_wall_s: BTreeMap<String, f64>,
+}
+
+/// `bench_trial.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// The scene file.
+    pub scene: String,
+    /// Cuts per trial.
+    pub cuts: u32,
+    /// The perception.
+    pub perception: String,
+    /// Physics step (s).
+    pub dt_s: f64,
+    /// CPUs the process may use.
+    pub cpus: usize,
+    /// How the step count is had.
+    pub steps_note: &'static str,
+    /// Without captures, then with.
+    pub variants: Vec<BenchVariant>,
+    /// Every run.
+    pub runs: Vec<BenchRun>,
+}
+
+/// The motion stages (see the module docs).
+const MOTION: [Stage; 4] = [
+    Stage::ReachIn,
+    Stage::Resect,
+    Stage::Retract,
+    Stage::Tension,
+];
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    super::summary::quantile(&v, 0.5)
+}
+
+/// Runs the benchmark and writes `bench_trial.json` into `spec.out`.
+pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
+    let scene = Scene::load(&spec.scene)?;
+    let dt = scene.sim.dt_s;
+    let cuts = spec.cuts.unwrap_or(scene.planner.cuts);
+    mkdir(&spec.out)?;
+    let mut runs = Vec::new();
+    for repeat in 0..spec.repeats.max(1) {
+        for captures in [false, true] {
+            let dir = spec.out.join(format!(
+                "{}_{repeat}",
+                if captures { "captures" } else { "no_captures" }
+            ));
+            let opts = TrialOptions {
+                cuts: spec.cuts,
+                captures,
+                perception: spec.perception.clone(),
+                quiet: true,
+                ..TrialOptions::default()
+            };
+            let t = sim::run_scene(
+                scene.clone(),
+                &spec.scene.display().to_string(),
+                &dir,
+                &opts,
+            )?;
+            let w = &t.summary.workflow;
+            let names = |m: &BTreeMap<Stage, f64>| -> BTreeMap<String, f64> {
+                m.iter().map(|(s, v)| (s.name().to_string(), *v)).collect()
+            };
+            let run = BenchRun {
+                captures,
+                repeat,
+                completed: w.completed,
+                wall_s: t.summary.wall_time_s,
+                sim_s: t.summary.sim_time_s,
+                images: w.images,
+                physics_steps: (t.summary.sim_time_s / dt).round() as u64,
+                stage_wall_s: names(&w.stage_wall_s),
+                stage_clock_s: names(&w.stage_clock_s),
+            };
+            if spec.progress {
+                eprintln!(
+                    "run {}/{} ({}): {:.2} s wall, {:.1} s simulated",
+                    repeat + 1,
+                    spec.repeats.max(1),
+                    if captures { "captures" } else { "no captures" },
+                    run.wall_s,
+                    run.sim_s
+                );
+            }
+            runs.push(run);
+            if captures {
+                // The captures are the cost measured, not a result to keep.
+                std::fs::remove_dir_all(&dir).map_err(|e| StudyError::io(&dir, e))?;
+            }
+        }
+    }
+    let variants = [false, true]
+        .into_iter()
+        .map(|c| variant(&runs, c, dt))
+        .collect();
+    let report = BenchReport {
+        scene: spec.scene.display().to_string(),
+        cuts,
+        perception: match &spec.perception {
+            PerceptionChoice::Model => "model (shipped)".into(),
+            PerceptionChoice::ModelFile(p) => p.display().to_string(),
+            PerceptionChoice::Truth => "truth".into(),
+        },
+        dt_s: dt,
+        cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        steps_note: "physics steps = simulated time / dt: the sim clock advances only by whole steps",
+        variants,
+        runs,
+    };
+    write_json(&spec.out.join("bench_trial.json"), &report)?;
+    Ok(report)
+}
+
+fn variant(runs: &[BenchRun], captures: bool, dt: f64) -> BenchVariant {
+    let rs: Vec<&BenchRun> = runs.iter().filter(|r| r.captures == captures).collect();
+    let med = |f: &dyn Fn(&BenchRun) -> f64| median(rs.iter().map(|r| f(r)).collect());
+    let stage = |r: &BenchRun, s: Stage| r.stage_wall_s.get(s.name()).copied().unwrap_or(0.0);
+    let clock = |r: &BenchRun, s: Stage| r.stage_clock_s.get(s.name()).copied().unwrap_or(0.0);
+    let mut stage_wall_s: BTreeMap<String, f64> = Stage::ALL
+        .iter()
+        .filter(|s| rs.iter().any(|r| r.stage_wall_s.contains_key(s.name())))
+        .map(|s| (s.name().to_string(), med(&|r| stage(r, *s))))
+        .collect();
+    stage_wall_s.insert(
+        "workflow_total".into(),
+        med(&|r| r.stage_wall_s.values().sum()),
+    );
+    let first = rs.first();
+    BenchVariant {
+        captures,
+        runs: rs.len(),
+        all_completed: rs.iter().all(|r| r.completed),
+        wall_s: med(&|r| r.wall_s),
+        sim_s: first.map_or(0.0, |r| r.sim_s),
+        sim_per_wall: med(&|r| r.sim_s / r.wall_s),
+        images: first.map_or(0, |r| r.images),
+        imaging_fps: med(&|r| f64::from(r.images) / stage(r, Stage::Imaging).max(1e-9)),
+        physics_steps: first.map_or(0, |r| r.physics_steps),
+        steps_per_s: med(&|r| r.physics_steps as f64 / r.wall_s),
+        motion_steps_per_s: med(&|r| {
+            let steps: f64 = MOTION.iter().map(|s| clock(r, *s)).sum::<f64>() / dt;
+            let wall: f64 = MOTION.iter().map(|s| stage(r, *s)).sum();
+            steps.round() / wall.max(1e-9)
+        }),
+        stage_wall_s,
+    }
+}
+
+impl BenchReport {
+    /// The table printed on stdout.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let runs = self.variants.first().map_or(0, |v| v.runs);
+        let _ = writeln!(
+            s,
+            "carina bench trial: {}, {} cuts, perception {}, median of {runs} run(s) per column, {} CPU(s)",
+            self.scene, self.cuts, self.perception, self.cpus
+        );
+        let (Some(a), Some(b)) = (self.variants.first(), self.variants.get(1)) else {
+            return s;
+        };
+        let _ = writeln!(s, "{:<34} {:>14} {:>14}", "", "no captures", "captures");
+        let mut row = |k: &str, x: String, y: String| {
+            let _ = writeln!(s, "{k:<34} {x:>14} {y:>14}");
+        };
+        for (name, _) in &a.stage_wall_s {
+            if name == "workflow_total" {
+                continue;
+            }
+            let g = |v: &BenchVariant| v.stage_wall_s.get(name).copied().unwrap_or(0.0);
+            row(
+                &format!("wall s: {name}"),
+                format!("{:.3}", g(a)),
+                format!("{:.3}", g(b)),
+            );
+        }
+        let g = |v: &BenchVariant, k: &str| v.stage_wall_s.get(k).copied().unwrap_or(0.0);
+        row(
+            "wall s: all stages",
+            format!("{:.3}", g(a, "workflow_total")),
+            format!("{:.3}", g(b, "workflow_total")),
+        );
+        row(
+            "wall s: trial",
+            format!("{:.3}", a.wall_s),
+            format!("{:.3}", b.wall_s),
+        );
+        row(
+            "simulated s",
+            format!("{:.1}", a.sim_s),
+            format!("{:.1}", b.sim_s),
+        );
+        row(
+            "simulated / wall",
+            format!("{:.1}", a.sim_per_wall),
+            format!("{:.1}", b.sim_per_wall),
+        );
+        row("images", a.images.to_string(), b.images.to_string());
+        row(
+            "imaging frames/s",
+            format!("{:.2}", a.imaging_fps),
+            format!("{:.2}", b.imaging_fps),
+        );
+        row(
+            "physics steps (sim time / dt)",
+            a.physics_steps.to_string(),
+            b.physics_steps.to_string(),
+        );
+        row(
+            "physics steps/s (whole trial)",
+            format!("{:.0}", a.steps_per_s),
+            format!("{:.0}", b.steps_per_s),
+        );
+        row(
+            "physics steps/s (motion stages)",
+            format!("{:.0}", a.motion_steps_per_s),
+            format!("{:.0}", b.motion_steps_per_s),
+        );
+        if !(a.all_completed && b.all_completed) {
+            let _ = writeln!(s, "note: not every run completed (see bench_trial.json)");
+        }
+        s
+    }
+}
+
+/// The default output folder of `carina bench trial` for `scene`.
+pub fn default_out(scene: &Path) -> PathBuf {
+    let stem = scene
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().to_string());
+    PathBuf::from("sim_results").join(format!("bench_trial_{stem}"))
+}

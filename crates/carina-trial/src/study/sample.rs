@@ -1,0 +1,181 @@
+//! The study's seeded random tissue models.
+//!
+//! Model `i` of a study with seed `S` has the seed [`model_seed`]`(S, i)`; everything random
+//! about it derives from that one number, so any row can be re-run alone. Its tissue starts
+//! from [`carina_tissue::random_config`] (base block, tumor diameter 16–24 mm, height 50–100 %
+//! of the airway radius, eccentricity 0–0.6, 0–5 lobes, surface noise) and the study widens it
+//! ([`StudyRanges`]): airway radius 8–12 mm, wall 1.2–2.5 mm, the whole model tilted up to 10°
+//! in a random direction and shifted along the airway by up to ±10 mm. The hole radius and the
+//! tumor height keep their drawn share of the airway radius.
+//!
+//! Not drawn, because the tissue model has no such feature yet: the tumor off the airway axis
+//! (`TumorConfig` has no offset), cartilage rings and a bend of the airway.
+
+use carina_core::scene::TissueConfig;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// The study's ranges (SI units) on top of `random_config`'s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StudyRanges {
+    /// Airway (inner) radius (m).
+    pub inner_radius_m: [f64; 2],
+    /// Wall thickness (m).
+    pub wall_thickness_m: [f64; 2],
+    /// Largest tilt of the whole model from level (rad).
+    pub max_tilt_rad: f64,
+    /// Largest shift along the airway (m), either way.
+    pub max_shift_m: f64,
+}
+
+/// The ranges: radius 8–12 mm, wall 1.2–2.5 mm, tilt ≤ 10°, shift ≤ ±10 mm.
+pub const RANGES: StudyRanges = StudyRanges {
+    inner_radius_m: [0.008, 0.012],
+    wall_thickness_m: [0.0012, 0.0025],
+    max_tilt_rad: 10.0 * std::f64::consts::PI / 180.0,
+    max_shift_m: 0.010,
+};
+
+/// SplitMix64's finalizer.
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of model `index` of the study seeded `study_seed`: the scene's master seed and the
+/// seed of its tissue draw.
+pub fn model_seed(study_seed: u64, index: usize) -> u64 {
+    splitmix(splitmix(study_seed) ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03))
+}
+
+/// The tissue of a study model seeded `seed` (see the module docs).
+pub fn random_tissue(seed: u64) -> TissueConfig {
+    random_tissue_in(seed, &RANGES)
+}
+
+/// The tissue of a model seeded `seed` within `ranges`.
+pub fn random_tissue_in(seed: u64, ranges: &StudyRanges) -> TissueConfig {
+    let mut cfg = carina_tissue::random_config(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(splitmix(seed ^ 0x5757_0d1e_0000_0013));
+    let t = &mut cfg.trachea;
+    let hole_share = t.hole_radius_m / t.inner_radius_m;
+    let height_share = cfg.tumor.height_m / t.inner_radius_m;
+    let [r0, r1] = ranges.inner_radius_m;
+    let [w0, w1] = ranges.wall_thickness_m;
+    t.inner_radius_m = rng.random_range(r0..r1);
+    t.wall_thickness_m = rng.random_range(w0..w1);
+    t.hole_radius_m = t.inner_radius_m * hole_share;
+    cfg.tumor.height_m = t.inner_radius_m * height_share;
+    let tilt = rng.random_range(0.0..ranges.max_tilt_rad);
+    let azimuth = rng.random_range(0.0..std::f64::consts::TAU);
+    let shift = rng.random_range(-ranges.max_shift_m..ranges.max_shift_m);
+    // Roll then pitch about the world axes: the trachea's z leans `tilt` from up toward the
+    // azimuth (exactly: cos tilt = cos roll · cos pitch; see `Params::tilt_deg`).
+    cfg.pose.rpy_rad = [tilt * azimuth.cos(), tilt * azimuth.sin(), 0.0];
+    cfg.pose.xyz_m = [shift, 0.0, 0.0];
+    cfg
+}
+
+/// The parameters of a tissue model that a study row reports (mm and degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Params {
+    /// Tumor footprint diameter along the airway (mm).
+    pub tumor_diameter_mm: f64,
+    /// Tumor height above the lumen floor (mm).
+    pub tumor_height_mm: f64,
+    /// Footprint eccentricity.
+    pub eccentricity: f64,
+    /// Number of lobes.
+    pub lobes: u32,
+    /// Relative lobe amplitude.
+    pub lobe_amplitude: f64,
+    /// Relative surface-noise amplitude.
+    pub noise_amplitude: f64,
+    /// Airway (inner) radius (mm).
+    pub inner_radius_mm: f64,
+    /// Wall thickness (mm).
+    pub wall_thickness_mm: f64,
+    /// Radius of the central hole (mm).
+    pub hole_radius_mm: f64,
+    /// Angle between the trachea's up and the world's up (deg).
+    pub tilt_deg: f64,
+    /// Roll of the model (deg).
+    pub roll_deg: f64,
+    /// Pitch of the model (deg).
+    pub pitch_deg: f64,
+    /// Shift of the model along the world x, the airway (mm).
+    pub shift_x_mm: f64,
+}
+
+impl Params {
+    /// The parameters of `cfg`.
+    pub fn of(cfg: &TissueConfig) -> Self {
+        let [roll, pitch, _] = cfg.pose.rpy_rad;
+        let up = cfg.pose.to_pose() * nalgebra::Vector3::z();
+        let t = &cfg.trachea;
+        let u = &cfg.tumor;
+        Self {
+            tumor_diameter_mm: u.diameter_m * 1e3,
+            tumor_height_mm: u.height_m * 1e3,
+            eccentricity: u.eccentricity,
+            lobes: u.lobes,
+            lobe_amplitude: u.lobe_amplitude,
+            noise_amplitude: u.noise_amplitude,
+            inner_radius_mm: t.inner_radius_m * 1e3,
+            wall_thickness_mm: t.wall_thickness_m * 1e3,
+            hole_radius_mm: t.hole_radius_m * 1e3,
+            tilt_deg: up.z.clamp(-1.0, 1.0).acos().to_degrees(),
+            roll_deg: roll.to_degrees(),
+            pitch_deg: pitch.to_degrees(),
+            shift_x_mm: cfg.pose.xyz_m[0] * 1e3,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_differ_by_index_and_by_study() {
+        let a: Vec<u64> = (0..100).map(|i| model_seed(1, i)).collect();
+        let mut sorted = a.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), 100);
+        assert_ne!(model_seed(1, 0), model_seed(2, 0));
+        assert_eq!(model_seed(7, 42), model_seed(7, 42));
+    }
+
+    #[test]
+    fn models_stay_in_the_ranges_and_validate() {
+        let mut tilts = Vec::new();
+        for i in 0..200 {
+            let cfg = random_tissue(model_seed(3, i));
+            cfg.validate("study model").unwrap();
+            let p = Params::of(&cfg);
+            assert!((8.0..12.0).contains(&p.inner_radius_mm), "{p:?}");
+            assert!((1.2..2.5).contains(&p.wall_thickness_mm), "{p:?}");
+            assert!(p.tilt_deg <= 10.0 + 1e-9, "{p:?}");
+            assert!(p.shift_x_mm.abs() <= 10.0, "{p:?}");
+            assert!(p.hole_radius_mm < p.inner_radius_mm, "{p:?}");
+            tilts.push(p.tilt_deg);
+        }
+        // The draw covers the ranges, not a corner of them.
+        let max = tilts.iter().cloned().fold(0.0, f64::max);
+        assert!(max > 9.0, "largest tilt {max}°");
+    }
+
+    #[test]
+    fn the_tilt_is_the_angle_of_the_trachea_up() {
+        let mut cfg = random_tissue(5);
+        cfg.pose.rpy_rad = [0.1, 0.0, 0.0];
+        assert!((Params::of(&cfg).tilt_deg - 0.1f64.to_degrees()).abs() < 1e-9);
+        cfg.pose.rpy_rad = [0.06, 0.08, 0.0];
+        let exact = (0.06f64.cos() * 0.08f64.cos()).acos().to_degrees();
+        assert!((Params::of(&cfg).tilt_deg - exact).abs() < 1e-9);
+    }
+}
