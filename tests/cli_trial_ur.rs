@@ -231,6 +231,9 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
         "{q_end:?}"
     );
     assert_eq!(ur10e.digital_outputs() & 1, 0, "cautery output off");
+    // The run was recorded for the rerun viewer too (read back in tests/cli_recording.rs).
+    let rrd = std::fs::metadata(out.join("recording.rrd")).expect("recording.rrd");
+    assert!(rrd.len() > 10_000, "{} bytes", rrd.len());
     let cut_s = s["workflow"]["stage_clock_s"]["resect"].as_f64().unwrap();
     let len_mm = std::fs::read_to_string(out.join("cycles.csv"))
         .unwrap()

@@ -106,6 +106,19 @@ fn workflow_side_crates_never_depend_on_backends() {
 }
 
 #[test]
+fn the_recorder_sees_only_the_workflow_side() {
+    // carina-viz records what the workflow and a backend hand it; it never reaches into one.
+    let deps = dependency_names("carina-viz");
+    assert!(deps.iter().any(|d| d == "carina-workflow"), "{deps:?}");
+    for bad in FORBIDDEN.iter().filter(|b| **b != "carina-viz") {
+        assert!(
+            !deps.iter().any(|d| d == bad),
+            "carina-viz depends on {bad} (directly or transitively)"
+        );
+    }
+}
+
+#[test]
 fn the_check_itself_sees_backend_dependencies() {
     // The root package wires the simulator in; if the tree query could not see rapier and
     // carina-sim there, the rule test above would pass vacuously.
@@ -117,6 +130,7 @@ fn the_check_itself_sees_backend_dependencies() {
         "carina-tissue",
         "carina-camera",
         "carina-trial",
+        "carina-viz",
     ] {
         assert!(
             deps.iter().any(|d| d == needed),

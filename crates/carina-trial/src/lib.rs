@@ -123,6 +123,32 @@ pub struct TrialOutcome {
     pub observer_error: Option<String>,
 }
 
+/// The recording's file name in a trial's output folder.
+pub const RECORDING_FILE: &str = "recording.rrd";
+
+/// Starts `out/recording.rrd` when `opts.record`: the recorder, or why it could not start (as
+/// the trial reports it).
+fn start_recording(
+    opts: &TrialOptions,
+    out: &Path,
+) -> (Option<carina_viz::Recorder>, Option<String>) {
+    if !opts.record {
+        return (None, None);
+    }
+    match carina_viz::Recorder::to_file(out.join(RECORDING_FILE)) {
+        Ok(r) => (Some(r), None),
+        Err(e) => (None, Some(format!("starting the recording: {e}"))),
+    }
+}
+
+/// Ends a recording; the first error it met, as the trial reports it.
+fn finish_recording(recorder: &carina_viz::Recorder) -> Option<String> {
+    recorder
+        .finish()
+        .err()
+        .map(|e| format!("writing the recording: {e}"))
+}
+
 /// The observers' write errors as one line (`None` when there is none).
 fn observer_errors(errors: impl IntoIterator<Item = Option<String>>) -> Option<String> {
     let all: Vec<String> = errors.into_iter().flatten().collect();

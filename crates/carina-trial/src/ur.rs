@@ -124,10 +124,19 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     // Nothing a decision was based on is lost: every capture is kept.
     let mut captures = CaptureWriter::new(&out, true);
     let mut keeper = RecordKeeper::default();
+    // The rerun recording, on the cell's clock; failing it loses nothing else.
+    let (recorder, mut recording_error) = crate::start_recording(opts, &out);
+    if let Some(r) = &recorder {
+        r.set_world_from_trachea(&model.world_from_trachea);
+    }
+    let mut recording = recorder.as_ref().map(|r| r.clocked(&clock));
     let mut observers = Observers::new()
         .with(&mut keeper)
         .with(&mut progress)
         .with(&mut captures);
+    if let Some(r) = recording.as_mut() {
+        observers = observers.with(r);
+    }
     eprintln!(
         "[2/3] running the workflow: {} cuts; every segmentation and cut is asked on this terminal ...",
         planner.cuts
@@ -148,6 +157,10 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let report = crate::report_of(result, &keeper, &dev)?;
     // Whatever happened, leave the cautery off and the arm still.
     let _ = carina_hal::safety::stop_all(&*cell.cautery, &[&cell.ur10e as &dyn Arm]);
+    drop(recording);
+    if let Some(r) = recorder {
+        recording_error = recording_error.or(crate::finish_recording(&r));
+    }
 
     eprintln!("[3/3] writing the results ...");
     let summary = UrSummary {
@@ -174,6 +187,6 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         out,
         completed: report.ended.is_complete(),
         ended: report.ended,
-        observer_error: captures.error,
+        observer_error: crate::observer_errors([captures.error, recording_error]),
     })
 }

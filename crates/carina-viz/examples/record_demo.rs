@@ -216,8 +216,11 @@ fn arm_poses(tip: &Point3<f64>) -> Vec<(&'static str, Pose)> {
     ]
 }
 
-/// Tissue voxels (world frame) at 1 mm: trachea wall and the remaining tumor.
-fn tissue(cut: u32) -> (Vec<Point3<f64>>, Vec<Point3<f64>>, Vec<Point3<f64>>) {
+/// Points of one material (world frame).
+type Points = Vec<Point3<f64>>;
+
+/// Tissue voxels (world frame) at 1 mm: trachea wall, the remaining and the removed tumor.
+fn tissue(cut: u32) -> (Points, Points, Points) {
     let wt = world_from_trachea();
     let (mut trachea, mut tumor, mut removed) = (Vec::new(), Vec::new(), Vec::new());
     for ix in -35..=35 {

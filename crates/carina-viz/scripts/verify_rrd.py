@@ -82,7 +82,7 @@ def main() -> int:
 
     rows, problems, latest_s = read(args.rrd)
     failures += problems
-    print(f"sim_time: up to {latest_s:.3f} s")
+    print(f"sim_time: up to {latest_s:.6f} s")
     if args.max_sim_time is not None and latest_s > args.max_sim_time + 1e-9:
         failures.append(f"sim_time reaches {latest_s:.3f} s, past {args.max_sim_time} s")
     if args.list:

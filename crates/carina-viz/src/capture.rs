@@ -99,7 +99,7 @@ pub fn encode_depth_png(depth_m: &[f32], k: &CameraIntrinsics) -> Result<Vec<u8>
     let mut bytes = Vec::with_capacity(depth_m.len() * 2);
     for &d in depth_m {
         let units = f64::from(d) / DEPTH_UNIT_M;
-        let v = if units.is_finite() && units >= 0.5 && units < 65535.5 {
+        let v = if (0.5..65535.5).contains(&units) {
             units.round() as u16
         } else {
             0

@@ -17,9 +17,6 @@ use carina_workflow::{CycleRecord, Observer, Stage};
 use nalgebra::Point3;
 use std::path::Path;
 
-/// The recording's file name in a trial's output folder.
-pub const RECORDING_FILE: &str = "recording.rrd";
-
 /// The sim trial's recorder, an observer in the run's list. It must come before the
 /// ground-truth observer, which stops the tip track when the retract begins: this one reads
 /// the track then.
@@ -48,7 +45,7 @@ impl<'a> SimRecording<'a> {
         goal: CutGoal,
         cut_power_w: f64,
     ) -> carina_viz::Result<Self> {
-        let recorder = Recorder::to_file(out.join(RECORDING_FILE))?;
+        let recorder = Recorder::to_file(out.join(crate::RECORDING_FILE))?;
         let world_from_trachea = backend.with_cell(|c| c.tissue().world_from_trachea());
         recorder.set_world_from_trachea(&world_from_trachea);
         let r = Self {
@@ -68,10 +65,10 @@ impl<'a> SimRecording<'a> {
 
     /// Ends the recording; the first error any part of it met, as the trial reports it.
     pub fn finish(self) -> Option<String> {
-        let finished = self.recorder.finish().err().map(|e| e.to_string());
+        let finished = crate::finish_recording(&self.recorder);
         self.error
-            .or(finished)
             .map(|e| format!("writing the recording: {e}"))
+            .or(finished)
     }
 
     fn log_tissue(&self) {

@@ -253,7 +253,7 @@ impl BenchReport {
         let mut row = |k: &str, x: String, y: String| {
             let _ = writeln!(s, "{k:<34} {x:>14} {y:>14}");
         };
-        for (name, _) in &a.stage_wall_s {
+        for name in a.stage_wall_s.keys() {
             if name == "workflow_total" {
                 continue;
             }

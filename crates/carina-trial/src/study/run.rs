@@ -219,7 +219,10 @@ fn run_model(plan: &Plan, index: usize) -> (Row, String) {
     let prepared = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| prepare(plan, index)));
     let (model, scene) = match prepared {
         Ok(Ok(p)) => p,
-        Ok(Err((model, e))) => return failed(&model, Failure::Error(e), wall),
+        Ok(Err(boxed)) => {
+            let (model, e) = *boxed;
+            return failed(&model, Failure::Error(e), wall);
+        }
         Err(p) => {
             let model = placeholder(plan, index);
             return failed(&model, Failure::Panic(panic_text(&p)), wall);
@@ -291,8 +294,9 @@ fn random_name(seed: u64, index: usize) -> String {
 
 /// The model and scene of `index`: for random models the scene is written to
 /// `scenes/<name>.toml` and loaded back from there.
-fn prepare(plan: &Plan, index: usize) -> std::result::Result<(Model, Scene), (Model, String)> {
-    let err = |m: &Model, e: &dyn std::fmt::Display| (m.clone(), e.to_string());
+/// A failure carries the model as far as it was built (boxed: a `Model` is large).
+fn prepare(plan: &Plan, index: usize) -> std::result::Result<(Model, Scene), Box<(Model, String)>> {
+    let err = |m: &Model, e: &dyn std::fmt::Display| Box::new((m.clone(), e.to_string()));
     match (&plan.source, &plan.template) {
         (Source::Random { seed, .. }, Some(template)) => {
             let mut model = placeholder(plan, index);
@@ -334,7 +338,7 @@ fn prepare(plan: &Plan, index: usize) -> std::result::Result<(Model, Scene), (Mo
         }
         (Source::Random { .. }, None) => {
             let m = placeholder(plan, index);
-            Err((m, "no template scene".into()))
+            Err(Box::new((m, "no template scene".into())))
         }
     }
 }
