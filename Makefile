@@ -74,7 +74,7 @@ bench: $(STAMP)
 # FUZZ_SECONDS per target (default 600), one test thread, nice 19, seed FUZZ_SEED (default 1;
 # give another to explore elsewhere: the seed is printed and logged, so any run can be
 # repeated); figures are appended to fuzz/stats.log, failing inputs saved in fuzz/crashes/.
-# `make test` runs the brief pass (CARINA_FUZZ_SECONDS, default 5 s per target).
+# `make test` runs the brief pass: 1000 mutated inputs per target (CARINA_FUZZ_MUTATIONS), the same run on every machine.
 FUZZ_SECONDS ?= 600
 FUZZ_SEED ?= 1
 .PHONY: fuzz

@@ -53,6 +53,9 @@ pub struct Target {
 pub struct RunOptions {
     /// Mutation budget in seconds (seeds and the extra corpus are always run first).
     pub seconds: f64,
+    /// Also stop after this many mutated inputs: a run bounded by count is the same on every
+    /// machine (a time budget explores further on a faster one).
+    pub max_mutations: Option<u64>,
     /// RNG seed (the run is deterministic given the seed, up to where the budget ends).
     pub seed: u64,
     /// Where failing inputs are written (`<dir>/<target>/…`); `None`: not written.
@@ -69,6 +72,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             seconds: 5.0,
+            max_mutations: None,
             seed: 1,
             crash_dir: None,
             corpus_out: None,
@@ -453,13 +457,18 @@ pub fn run(target: &mut Target, extra: &[Vec<u8>], opts: &RunOptions) -> Stats {
         .collect();
     let mut queue = initial.into_iter();
     let deadline = Duration::from_secs_f64(opts.seconds.max(0.0));
+    let mut mutations = 0u64;
     loop {
         let input = match queue.next() {
             Some(i) => i,
             None => {
-                if wall.elapsed() >= deadline || corpus.is_empty() {
+                if wall.elapsed() >= deadline
+                    || corpus.is_empty()
+                    || opts.max_mutations.is_some_and(|m| mutations >= m)
+                {
                     break;
                 }
+                mutations += 1;
                 let mut i = corpus.choose(&mut rng).cloned().unwrap_or_default();
                 mutate(&mut rng, &mut i, &corpus, target);
                 i

@@ -15,8 +15,8 @@
 //! [`engine`] has no coverage instrumentation (stable Rust has none); it keeps inputs that
 //! produce a verdict not seen before, which steers it through the readers' error paths.
 //!
-//! Run: `cargo test -p carina-fuzz` (a brief pass, `CARINA_FUZZ_SECONDS` per target, default
-//! 5) or `make fuzz` (long, release build). Failing inputs land in `fuzz/crashes/<target>/`;
+//! Run: `cargo test -p carina-fuzz` (a brief pass, 1000 mutated inputs per target, the same on
+//! every machine) or `make fuzz` (long, release build, timed). Failing inputs land in `fuzz/crashes/<target>/`;
 //! committed regression inputs live in `fuzz/regressions/<target>/` and the kept corpus in
 //! `fuzz/corpus/<target>/` (both replayed by every run). See `fuzz/README.md`.
 
@@ -55,15 +55,24 @@ pub fn read_inputs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         .collect()
 }
 
-/// Run options from the environment: `CARINA_FUZZ_SECONDS` (per target, default 5),
-/// `CARINA_FUZZ_SEED` (default 1), `CARINA_FUZZ_SAVE_CORPUS=1` (write novel small inputs to
-/// `fuzz/corpus/`). Failing inputs always go to `fuzz/crashes/`.
+/// Run options from the environment. The brief pass (`make test`, CI) is bounded by count, so
+/// it is the same run on every machine: `CARINA_FUZZ_MUTATIONS` mutated inputs per target
+/// (default 1000) within at most 120 s. Setting `CARINA_FUZZ_SECONDS` (`make fuzz`) makes it a
+/// timed run of that many seconds per target with no count bound, unless
+/// `CARINA_FUZZ_MUTATIONS` is set too. `CARINA_FUZZ_SEED` (default 1);
+/// `CARINA_FUZZ_SAVE_CORPUS=1` writes novel small inputs to `fuzz/corpus/`. Failing inputs
+/// always go to `fuzz/crashes/`.
 pub fn options_from_env() -> RunOptions {
     let var = |k: &str| std::env::var(k).ok();
+    let seconds: Option<f64> = var("CARINA_FUZZ_SECONDS").and_then(|s| s.parse().ok());
+    let mutations: Option<u64> = var("CARINA_FUZZ_MUTATIONS").and_then(|s| s.parse().ok());
     RunOptions {
-        seconds: var("CARINA_FUZZ_SECONDS")
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(5.0),
+        seconds: seconds.unwrap_or(120.0),
+        max_mutations: match (seconds, mutations) {
+            (_, Some(m)) => Some(m),
+            (Some(_), None) => None,
+            (None, None) => Some(1000),
+        },
         seed: var("CARINA_FUZZ_SEED")
             .and_then(|s| s.parse().ok())
             .unwrap_or(1),

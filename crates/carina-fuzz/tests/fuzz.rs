@@ -1,4 +1,4 @@
-//! The brief fuzz pass of every target (`CARINA_FUZZ_SECONDS` each, default 5; `make fuzz`
+//! The brief fuzz pass of every target (1000 mutated inputs each, `CARINA_FUZZ_MUTATIONS`; `make fuzz`
 //! runs the long one). A failure lists each property violation and where its input was saved.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

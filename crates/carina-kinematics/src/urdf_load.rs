@@ -62,8 +62,9 @@ pub fn read_robot(path: &Path) -> Result<Robot> {
     parse_robot(&text, path)
 }
 
-/// The XML parser's `Parse error; Line: 151, Column: 238, Reason: Duplicate attribute` as
-/// `line 151, column 238: Duplicate attribute` (every other message as it is).
+/// The XML parser's position first, as `line L, column C: reason`, whichever way the parser
+/// wrote it (`Parse error; Line: 151, Column: 238, Reason: Duplicate attribute`, or
+/// `Syntax: 32:33 Unexpected token inside opening tag`); every other message as it is.
 fn xml_position_first(message: &str) -> String {
     let parts: Vec<&str> = message.split("; ").collect();
     if let [_, pos, ..] = parts[..]
@@ -72,6 +73,15 @@ fn xml_position_first(message: &str) -> String {
         && let Some((col, reason)) = rest.split_once(", Reason: ")
     {
         return format!("line {line}, column {}: {reason}", col.trim());
+    }
+    let body = message.strip_prefix("Syntax: ").unwrap_or(message);
+    if let Some((pos, reason)) = body.split_once(' ')
+        && let Some((l, c)) = pos.split_once(':')
+        && !l.is_empty()
+        && !c.is_empty()
+        && l.bytes().chain(c.bytes()).all(|b| b.is_ascii_digit())
+    {
+        return format!("line {l}, column {c}: {reason}");
     }
     message.to_string()
 }
@@ -93,6 +103,10 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Robot> {
     urdf_rs::read_from_string(text).map_err(|e| {
         let mut message = xml_position_first(&e.to_string());
         if let Some(at) = crate::xml_check::locate_nesting_error(text) {
+            message = format!("{message} ({at})");
+        } else if !message.starts_with("line ")
+            && let Some(at) = crate::xml_check::locate_bad_number(text)
+        {
             message = format!("{message} ({at})");
         }
         KinematicsError::Xml {

@@ -171,6 +171,41 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
     })
 }
 
+/// URDF attributes whose value is one or more numbers.
+const NUMERIC_ATTRIBUTES: [&str; 19] = [
+    "xyz", "rpy", "lower", "upper", "effort", "velocity", "value", "radius", "length", "size",
+    "scale", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "damping", "friction",
+];
+
+/// Describes the first numeric attribute of `text` that is not a list of numbers (`line L,
+/// column C: attribute `xyz` = "1 x 0" is not a number list`), or `None`. The XML parser
+/// reports such a value without its position.
+pub(crate) fn locate_bad_number(text: &str) -> Option<String> {
+    for name in NUMERIC_ATTRIBUTES {
+        let key = format!(" {name}=");
+        let mut from = 0;
+        while let Some(off) = text[from..].find(&key) {
+            let at = from + off + key.len();
+            from = at;
+            let rest = &text[at..];
+            let Some(quote) = rest.chars().next().filter(|c| *c == '"' || *c == '\'') else {
+                continue;
+            };
+            let Some(end) = rest[1..].find(quote) else {
+                continue;
+            };
+            let value = &rest[1..1 + end];
+            if value.split_whitespace().any(|t| t.parse::<f64>().is_err()) {
+                let (l, c) = line_col(text, at);
+                return Some(format!(
+                    "line {l}, column {c}: attribute `{name}` = {value:?} is not a number list"
+                ));
+            }
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
