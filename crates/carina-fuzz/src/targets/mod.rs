@@ -79,17 +79,12 @@ pub(crate) fn dict(tokens: &[&str]) -> Vec<Vec<u8>> {
 }
 
 /// A clean rejection: the error must name the file (`file` is its name) and carry a field,
-/// element or line (`field_marker` strings, matched ignoring ASCII case; one of them must
-/// appear).
+/// element or line (`field_marker` strings; one of them must appear).
 pub(crate) fn rejected(err: String, file: &str, field_markers: &[&str]) -> Result<Verdict, String> {
     if !err.contains(file) {
         return Err(format!("error does not name the file `{file}`: {err}"));
     }
-    let lower = err.to_ascii_lowercase();
-    if !field_markers
-        .iter()
-        .any(|m| lower.contains(&m.to_ascii_lowercase()))
-    {
+    if !field_markers.iter().any(|m| err.contains(m)) {
         return Err(format!(
             "error names no field/line (expected one of {field_markers:?}): {err}"
         ));
