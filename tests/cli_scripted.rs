@@ -38,10 +38,14 @@ fn scripted_is_the_workflow_on_ground_truth_perception() {
     assert_eq!(a["workflow"]["completed"], true, "{a}");
     assert_eq!(a["workflow"]["cuts"], 1);
     let o = &a["outcome"];
-    let removed = o["tumor_volume_removed_pct"].as_f64().unwrap();
+    // One cycle owns every pass: the cut goes the tumor's whole length and removes what its
+    // plan promised (the tumor above the planned kerf floor), within a few points.
+    let removed = o["tumor_only_removed_pct"].as_f64().unwrap();
+    let planned = o["planned_tumor_removal_pct"].as_f64().unwrap();
+    assert!(planned > 50.0, "{o}");
     assert!(
-        removed > 3.0 && removed < 60.0,
-        "one cut removes part of the tumor: {removed} %"
+        (removed - planned).abs() < 8.0,
+        "one cycle removes what it planned: {removed} % vs {planned} %"
     );
     assert_eq!(o["perforated"], false, "{o}");
     assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");

@@ -38,7 +38,9 @@ fn two_cycles_of_the_workflow_resect_safely_and_deterministically() {
     let iou = &a["detection_iou"];
     let tr = iou["trachea_mask_iou_mean"].as_f64().unwrap();
     let tu = iou["tumor_mask_iou_mean"].as_f64().unwrap();
-    assert!(tr > 0.6 && tu > 0.5, "segmentation IoU {iou}");
+    // The second snapshot shows the severed tumor peeled back over the cut, a view the small
+    // CNN was not trained on (issue #15): its tumor mask is the weaker one.
+    assert!(tr > 0.6 && tu > 0.4, "segmentation IoU {iou}");
     // The fit and the self-supervision check ran on perceived clouds.
     let fit = w["surface_fit_rmse_mm"].as_array().unwrap();
     assert_eq!(fit.len(), 2);
@@ -47,8 +49,12 @@ fn two_cycles_of_the_workflow_resect_safely_and_deterministically() {
     assert!(ss[0].is_null() && ss[1].as_f64().is_some(), "{w}");
     // The outcome, on the voxel ground truth.
     let o = &a["outcome"];
-    let removed = o["tumor_volume_removed_pct"].as_f64().unwrap();
-    assert!(removed > 5.0 && removed < 80.0, "two cuts: {removed} %");
+    let removed = o["tumor_only_removed_pct"].as_f64().unwrap();
+    let planned = o["planned_tumor_removal_pct"].as_f64().unwrap();
+    assert!(
+        removed > 30.0 && (removed - planned).abs() < 10.0,
+        "two cycles remove what they planned: {removed} % vs {planned} %"
+    );
     assert_eq!(o["perforated"], false, "{o}");
     assert!(a["max_path_error_mm"].as_f64().unwrap() < 0.1, "{a}");
     let csv = std::fs::read_to_string(dir.path().join("a/cycles.csv")).unwrap();

@@ -15,10 +15,11 @@ const BACKEND_FREE: &[&str] = &[
     "carina-planner",
     "carina-workflow",
 ];
+/// parry3d is not here: it is geometry, not the physics engine, and the planner checks cuts
+/// against the cell's URDF shapes with it on both backends.
 const FORBIDDEN: &[&str] = &[
     "rapier3d",
     "rapier3d-urdf",
-    "parry3d",
     "carina-sim",
     "carina-ur",
     "carina-tissue",

@@ -2,7 +2,8 @@
 <!-- Monopolar electrocautery mounted on the UR10e flange (Carina).
      Root link `flange` = UR10e wrist_3_link / tool0 (+z out of the flange).
      Holder (Ø40 × 80 mm) → straight shaft (Ø5 × 170 mm) → `tip_bend` frame (where a tool-bending
-     deflection is applied) with the electrode tip segment (Ø4 × 25 mm) angled 20° about y →
+     deflection is applied) with the electrode tip segment (a Ø4 × 20 mm insulated sheath and the
+     Ø0.8 × 5 mm bare needle) angled 20° about y →
      `tcp` at the electrode tip, +z along the electrode axis pointing out of the tip.
      flange_from_tcp: xyz (0.025 sin20°, 0, 0.25 + 0.025 cos20°), rotation Ry(20°). -->
 <robot name="cautery_tool">
@@ -63,14 +64,25 @@
       <mass value="0.0025"/>
       <inertia ixx="1.33e-07" ixy="0" ixz="0" iyy="1.33e-07" iyz="0" izz="5.0e-09"/>
     </inertial>
+    <!-- The insulated sheath (Ø4 × 20 mm), then the bare electrode needle (Ø0.8 × 5 mm: the
+         cautery's electrode_radius_m and active_length_m) out to the tip. -->
     <visual>
-      <origin xyz="0 0 0.0125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.025"/></geometry>
+      <origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+      <material name="electrode"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.0225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0004" length="0.005"/></geometry>
       <material name="electrode"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.0125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.002" length="0.025"/></geometry>
+      <origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.002" length="0.02"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0004" length="0.005"/></geometry>
     </collision>
   </link>
   <joint name="cautery_shaft-tip_bend" type="fixed">

@@ -1,4 +1,4 @@
-//! One cycle's motions: reach in, cut left→right and retrace, retract home.
+//! One cycle's motions: reach in, cut along the cycle's passes, retract home.
 
 use crate::tool::trachea_from_tool_rotation;
 use crate::{PlannedPath, PlannerError, Result};
@@ -6,8 +6,11 @@ use carina_core::{Pose, Trajectory};
 use carina_kinematics::{ArmModel, CartesianLineSpec, KinematicsError, joint_trajectory};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-/// Height of the approach point above the path start/end (m).
-pub const APPROACH_HEIGHT_M: f64 = 0.02;
+/// Distance of the approach point from the path's start (and of the leave point from its end)
+/// back along the electrode axis (m): the electrode slides in and out along itself, so the
+/// tip is its foremost point all the way in and the tool never sweeps over the gripper side;
+/// 50 mm puts the approach point above the gripper's carriage.
+pub const APPROACH_DISTANCE_M: f64 = 0.05;
 /// Tool speed while approaching and leaving the tissue (m/s).
 pub const APPROACH_SPEED_M_PER_S: f64 = 0.01;
 /// Fraction of the joint velocity limits used for transit moves (keeps the tool well under the
@@ -29,6 +32,11 @@ pub struct CellModel<'a> {
     pub world_from_trachea: Pose,
     /// The UR10e home joints.
     pub home_q_rad: [f64; 6],
+    /// The tool's collision solids, posed from the tip ([`crate::tool_solids`]).
+    pub tool_solids: &'a [crate::Solid],
+    /// The cell geometry a cut must clear (the gripper's jaws and carriage), in the trachea
+    /// frame ([`crate::urdf_solids`]); empty when the cell does not know it.
+    pub obstacles_in_trachea: &'a [crate::Solid],
 }
 
 impl CellModel<'_> {
@@ -45,7 +53,7 @@ impl CellModel<'_> {
 pub struct CycleTrajectories {
     /// Home → above the path start (joint space) → down to the start (Cartesian).
     pub reach_in: Trajectory,
-    /// Left → right along the path, then retraced right → left (Cartesian, cutting speed).
+    /// Along the path's tips in order (Cartesian, cutting speed).
     pub cut: Trajectory,
     /// Straight up from the start (Cartesian) → home (joint space).
     pub retract: Trajectory,
@@ -60,11 +68,11 @@ fn last_q(t: &Trajectory, stage: &str) -> Result<[f64; 6]> {
         .map_err(|_| bad("trajectory is not 6-dof"))
 }
 
-/// Turns a path into the reach-in / cut (left→right, then retrace right→left) / retract
-/// trajectories of one cycle, the tool pitched by `pitch_rad` ([`trachea_from_tool_rotation`])
+/// Turns a path into the reach-in / cut (along its tips in order) / retract trajectories of
+/// one cycle, the tool pitched by `pitch_rad` ([`trachea_from_tool_rotation`])
 /// and cutting at `speed_m_per_s`. Transit moves run at [`TRANSIT_VELOCITY_SCALE`] of the
 /// joint velocity limits; approach and leave at [`APPROACH_SPEED_M_PER_S`] along
-/// [`APPROACH_HEIGHT_M`] straight above the path start. Every IK solution is the one nearest
+/// [`APPROACH_DISTANCE_M`] back along the electrode from the path's start and to its end. Every IK solution is the one nearest
 /// to the previous configuration (starting from home).
 pub fn plan_cycle(
     cell: &CellModel<'_>,
@@ -86,7 +94,7 @@ pub fn plan_cycle(
             ),
         ));
     };
-    let up = Vector3::new(0.0, 0.0, APPROACH_HEIGHT_M);
+    let up = rot * Vector3::new(0.0, 0.0, -APPROACH_DISTANCE_M);
     let above_start = cell.base_from_tcp(&(first + up), &rot);
     let start = cell.base_from_tcp(first, &rot);
     let mut limits = cell.arm.limits().clone();
@@ -129,12 +137,7 @@ pub fn plan_cycle(
     };
     let mut cut = Trajectory::default();
     let mut q = last_q(&reach_in, "reach_in")?;
-    let forward = path.points_in_trachea.windows(2);
-    let backward = path.points_in_trachea.windows(2).rev();
-    for (a, b) in forward
-        .map(|w| (w[0], w[1]))
-        .chain(backward.map(|w| (w[1], w[0])))
-    {
+    for (a, b) in path.points_in_trachea.windows(2).map(|w| (w[0], w[1])) {
         let seg = cell
             .arm
             .cartesian_line(
@@ -148,10 +151,13 @@ pub fn plan_cycle(
         q = last_q(&cut, "cut")?;
     }
 
-    // The retrace ends where the cut began: leave straight up, then go home.
+    // Leave back along the electrode from where the cut ended, then go home.
+    let last = path.points_in_trachea[path.points_in_trachea.len() - 1];
+    let end = cell.base_from_tcp(&last, &rot);
+    let above_end = cell.base_from_tcp(&(last + up), &rot);
     let mut retract = cell
         .arm
-        .cartesian_line(&start, &above_start, &q, &approach)
+        .cartesian_line(&end, &above_end, &q, &approach)
         .map_err(ctx("leaving the tissue"))?;
     let q_up = last_q(&retract, "retract")?;
     let home = joint_trajectory(

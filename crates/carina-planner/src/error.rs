@@ -30,6 +30,51 @@ pub enum PlannerError {
         /// Domain upper bound (m).
         hi_m: f64,
     },
+    /// A planned cut breaks the clearance rule: its kerf comes closer to the fitted wall than
+    /// the offset.
+    #[error(
+        "cut {index}: the kerf comes {clearance_mm:.2} mm from the fitted wall at (x, y) = ({x_mm:.1}, {y_mm:.1}) mm; the plan keeps at least {required_mm:.2} mm",
+        clearance_mm = clearance_m * 1e3, x_mm = x_m * 1e3, y_mm = y_m * 1e3, required_mm = required_m * 1e3
+    )]
+    Clearance {
+        /// Cycle (cut) index.
+        index: usize,
+        /// x of the closest sample (m).
+        x_m: f64,
+        /// y of the closest sample (m).
+        y_m: f64,
+        /// Kerf clearance there (m).
+        clearance_m: f64,
+        /// The offset the plan must keep (m).
+        required_m: f64,
+    },
+    /// A planned cut would bring the tool into the cell's geometry.
+    #[error(
+        "cut {index}: the tool's `{tool}` would come within {distance_mm:.2} mm of `{obstacle}` at the tip ({x_mm:.1}, {y_mm:.1}, {z_mm:.1}) mm (trachea frame); the plan keeps {margin_mm:.2} mm",
+        distance_mm = distance_m * 1e3, x_mm = tip_m[0] * 1e3, y_mm = tip_m[1] * 1e3, z_mm = tip_m[2] * 1e3, margin_mm = margin_m * 1e3
+    )]
+    Collision {
+        /// Cycle (cut) index.
+        index: usize,
+        /// The tool solid.
+        tool: String,
+        /// The obstacle.
+        obstacle: String,
+        /// Where the tip was (trachea frame, m).
+        tip_m: [f64; 3],
+        /// Their separation (m).
+        distance_m: f64,
+        /// The margin the plan keeps (m).
+        margin_m: f64,
+    },
+    /// The tumor left is no higher than the kerf floor: the cut would remove nothing.
+    #[error("cut {index} at x = {x_mm:.1} mm: no tumor above the kerf floor", x_mm = x_m * 1e3)]
+    NothingToCut {
+        /// Cycle (cut) index.
+        index: usize,
+        /// Where (m).
+        x_m: f64,
+    },
     /// The surface has no (finite) height under a path sample.
     #[error("no trachea surface under ({x_m:.4}, {y_m:.4}) m")]
     NoSurface {
@@ -56,6 +101,9 @@ pub enum PlannerError {
         /// The kinematics error (boxed: it is large).
         source: Box<carina_kinematics::KinematicsError>,
     },
+    /// A URDF could not be read for its collision shapes.
+    #[error(transparent)]
+    Kinematics(#[from] carina_kinematics::KinematicsError),
     /// The surface fit failed.
     #[error(transparent)]
     Surface(#[from] carina_surface::SurfaceError),

@@ -1,78 +1,24 @@
 //! Cut paths over the surface, the self-supervision RMSE and the review form of a path.
 
 use crate::tool::trachea_from_tool_rotation;
-use crate::{CutSchedule, PlannerError, Result};
+use crate::{PlannerError, Result};
 use carina_core::{CutPath, Frame, Pose};
-use carina_surface::FittedSurface;
 use nalgebra::{Isometry3, Point3, Translation3};
 use serde::{Deserialize, Serialize};
-
-/// Spacing of the path polyline across the airway (m).
-pub const PATH_STEP_M: f64 = 0.001;
 
 /// One cut path: electrode-tip positions in the trachea frame, left (−y) to right (+y).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannedPath {
     /// Index of the cut in its [`CutSchedule`].
     pub index: usize,
-    /// Position along the airway (m).
+    /// Position along the airway of the first pass (m).
     pub x_m: f64,
-    /// Tip positions, left to right (trachea frame, m).
+    /// Positions along the airway of every pass, in cutting order (m).
+    #[serde(default)]
+    pub pass_x_m: Vec<f64>,
+    /// Tip positions in cutting order (trachea frame, m): one pass left to right, or the
+    /// passes of a cycle joined end to end ([`crate::plan_band`]).
     pub points_in_trachea: Vec<Point3<f64>>,
-}
-
-/// Path `index` of `schedule` at `z = surface(x, y) + offset_m`, sampled across y at most
-/// [`PATH_STEP_M`] apart (both ends included).
-pub fn plan_path(
-    surface: &FittedSurface,
-    schedule: &CutSchedule,
-    index: usize,
-    offset_m: f64,
-) -> Result<PlannedPath> {
-    plan_path_on(&|x, y| Some(surface.eval(x, y)), schedule, index, offset_m)
-}
-
-/// [`plan_path`] on any height field `surface_z(x, y)` (e.g. the simulator's ground-truth
-/// trachea); `None` or a non-finite height under a sample is an error.
-pub fn plan_path_on(
-    surface_z: &dyn Fn(f64, f64) -> Option<f64>,
-    schedule: &CutSchedule,
-    index: usize,
-    offset_m: f64,
-) -> Result<PlannedPath> {
-    const CTX: &str = "plan_path";
-    let x_m = *schedule.x_m.get(index).ok_or_else(|| {
-        PlannerError::invalid(
-            CTX,
-            "index",
-            format!("{index} but the schedule has {} cuts", schedule.x_m.len()),
-        )
-    })?;
-    if !offset_m.is_finite() {
-        return Err(PlannerError::invalid(CTX, "offset_m", "must be finite"));
-    }
-    let (y0, y1) = (schedule.y_min_m, schedule.y_max_m);
-    if !(y0.is_finite() && y1.is_finite() && y1 > y0 && x_m.is_finite()) {
-        return Err(PlannerError::invalid(
-            CTX,
-            "schedule",
-            format!("needs finite x and y_min < y_max, got x = {x_m}, y in [{y0}, {y1}]"),
-        ));
-    }
-    let steps = ((y1 - y0) / PATH_STEP_M).ceil().max(1.0) as usize;
-    let mut points = Vec::with_capacity(steps + 1);
-    for k in 0..=steps {
-        let y = y0 + (y1 - y0) * k as f64 / steps as f64;
-        let z = surface_z(x_m, y)
-            .filter(|z| z.is_finite())
-            .ok_or(PlannerError::NoSurface { x_m, y_m: y })?;
-        points.push(Point3::new(x_m, y, z + offset_m));
-    }
-    Ok(PlannedPath {
-        index,
-        x_m,
-        points_in_trachea: points,
-    })
 }
 
 /// The point of `path` at `y` by linear interpolation between its neighbouring samples

@@ -1,5 +1,5 @@
 //! One cycle's trajectories for the UR10e with the cautery tool in the model_1 cell: the cut
-//! follows the path at the cutting speed with the pitched tool, and the cycle starts and ends
+//! follows the passes at the cutting speed with the pitched tool, and the cycle starts and ends
 //! at home.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -9,10 +9,7 @@ use carina_core::Trajectory;
 use carina_core::nalgebra::{Point3, Vector3};
 use carina_core::scene::Scene;
 use carina_kinematics::ArmModel;
-use carina_planner::{
-    CellModel, CutSchedule, PlannedPath, plan_cycle, plan_path_on, to_cut_path,
-    trachea_from_tool_rotation,
-};
+use carina_planner::{CellModel, PlannedPath, plan_cycle, to_cut_path, trachea_from_tool_rotation};
 use common::{halfpipe_z, repo_root};
 
 const SPEED: f64 = 0.002;
@@ -46,13 +43,23 @@ fn cell_and_path() -> (Scene, ArmModel, PlannedPath) {
         Some(&root.join("urdf/cautery_tool.urdf")),
     )
     .unwrap();
+    // Two passes 1 mm apart over the true half-pipe, 2 mm above its floor: left → right at
+    // x = 6 mm, a step along the airway, right → left at x = 5 mm.
     let r = scene.tissue.trachea.inner_radius_m;
-    let schedule = CutSchedule {
-        x_m: vec![0.006, -0.004],
-        y_min_m: -0.0085,
-        y_max_m: 0.0085,
+    let pass = |x: f64, ys: Vec<f64>| {
+        ys.into_iter()
+            .map(move |y| Point3::new(x, y, halfpipe_z(r, y).unwrap() + 0.002))
+            .collect::<Vec<_>>()
     };
-    let path = plan_path_on(&|_, y| halfpipe_z(r, y), &schedule, 0, 0.001).unwrap();
+    let ys: Vec<f64> = (0..=17).map(|k| -0.0085 + k as f64 * 1e-3).collect();
+    let mut points = pass(0.006, ys.clone());
+    points.extend(pass(0.005, ys.into_iter().rev().collect()));
+    let path = PlannedPath {
+        index: 0,
+        x_m: 0.006,
+        pass_x_m: vec![0.006, 0.005],
+        points_in_trachea: points,
+    };
     (scene, arm, path)
 }
 
@@ -64,6 +71,8 @@ fn cut_follows_the_path_at_speed_from_home_to_home() {
         world_from_base: scene.robots.ur10e.base.to_pose(),
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
+        tool_solids: &[],
+        obstacles_in_trachea: &[],
     };
     let pitch = scene.planner.pitch_rad;
     let c = plan_cycle(&cell, &path, pitch, SPEED).unwrap();
@@ -101,15 +110,16 @@ fn cut_follows_the_path_at_speed_from_home_to_home() {
         .map(|(_, p)| distance_to_polyline(p, pts))
         .fold(0.0, f64::max);
     assert!(worst < 1e-4, "tip leaves the path by {:.4} mm", worst * 1e3);
-    // Left → right, then back: starts and ends at the left end, reaches the right end.
+    // Along the passes in order: starts at the first tip, ends at the last, reaches the right
+    // end in between.
     let first = tips[0].1;
     let last = tips[tips.len() - 1].1;
-    assert!((first - pts[0]).norm() < 1e-6 && (last - pts[0]).norm() < 1e-6);
+    assert!((first - pts[0]).norm() < 1e-6 && (last - pts[pts.len() - 1]).norm() < 1e-6);
     let right = tips
         .iter()
         .map(|(_, p)| p.y)
         .fold(f64::NEG_INFINITY, f64::max);
-    assert!((right - pts[pts.len() - 1].y).abs() < 1e-6);
+    assert!((right - 0.0085).abs() < 1e-6);
 
     // Constant cutting speed, sample to sample, and in total.
     for w in tips.windows(2) {
@@ -121,7 +131,7 @@ fn cut_follows_the_path_at_speed_from_home_to_home() {
         );
     }
     let length: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    let expected = 2.0 * length / SPEED;
+    let expected = length / SPEED;
     assert!((c.cut.duration_s() - expected).abs() < 0.01 * expected);
 
     // The review form carries the same poses in the world frame.
@@ -140,6 +150,8 @@ fn an_unreachable_path_is_an_error_not_a_panic() {
         world_from_base: scene.robots.ur10e.base.to_pose(),
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
+        tool_solids: &[],
+        obstacles_in_trachea: &[],
     };
     for p in &mut path.points_in_trachea {
         *p += Vector3::new(3.0, 0.0, 0.0);

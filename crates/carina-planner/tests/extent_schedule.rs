@@ -1,12 +1,11 @@
-//! The tumor's extent from a cloud with stray points, and the cut schedule built on it.
+//! The tumor's extent from a cloud with stray points, and the cycle schedule built on it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
 use carina_core::nalgebra::Point3;
 use carina_planner::{
-    JAW_CLEARANCE_M, PlannerError, SIDE_MARGIN_M, TumorExtent, cut_schedule, fit_trachea,
-    surface_domain, tumor_extent,
+    JAW_CLEARANCE_M, SIDE_MARGIN_M, TumorExtent, cycle_schedule, pass_spacing_m, tumor_extent,
 };
 use common::Rng;
 
@@ -105,21 +104,6 @@ fn a_tumor_split_by_the_gripper_keeps_both_parts() {
     );
 }
 
-/// A gentle bowl over `|x| ≤ hx`, `|y| ≤ hy`.
-fn floor_surface(hx: f64, hy: f64) -> carina_surface::FittedSurface {
-    let pts: Vec<_> = (0..=40)
-        .flat_map(|i| (0..=40).map(move |j| (i, j)))
-        .map(|(i, j)| {
-            let (x, y) = (
-                -hx + 2.0 * hx * i as f64 / 40.0,
-                -hy + 2.0 * hy * j as f64 / 40.0,
-            );
-            Point3::new(x, y, -0.01 + 3.0 * y * y + 0.5 * x * x)
-        })
-        .collect();
-    fit_trachea(&pts, "poly55", false).unwrap()
-}
-
 fn extent(x: (f64, f64), y: (f64, f64)) -> TumorExtent {
     TumorExtent {
         x_min_m: x.0,
@@ -132,44 +116,68 @@ fn extent(x: (f64, f64), y: (f64, f64)) -> TumorExtent {
 }
 
 #[test]
-fn schedule_starts_at_the_gripper_and_steps_by_l_over_cuts() {
-    let surface = floor_surface(0.0375, 0.015);
-    let e = extent((-0.014, 0.016), (-0.004, 0.005));
-    let s = cut_schedule(&e, 6, &surface).unwrap();
-    assert_eq!(s.x_m.len(), 6);
-    assert!(
-        (s.x_m[0] - (0.016 - JAW_CLEARANCE_M)).abs() < 1e-12,
-        "next to the jaws: {s:?}"
-    );
-    let l = 0.030;
-    for w in s.x_m.windows(2) {
-        assert!(((w[0] - w[1]) - l / 6.0).abs() < 1e-12, "shift L/6: {s:?}");
+fn the_pass_spacing_leaves_the_allowed_ridge() {
+    // Two kerfs of radius r, s apart, meet at height r − √(r² − s²/4) above their floor.
+    let r = 0.000_95;
+    for h in [2e-5, 1e-4, 2.5e-4] {
+        let s = pass_spacing_m(r, h).unwrap();
+        let ridge = r - (r * r - s * s / 4.0).sqrt();
+        assert!((ridge - h).abs() < 1e-12, "h {h}: s {s}, ridge {ridge}");
     }
-    assert!(s.x_m.iter().all(|&x| x >= e.x_min_m && x <= e.x_max_m));
-    assert!((s.y_min_m - (-0.004 - SIDE_MARGIN_M)).abs() < 1e-12);
-    assert!((s.y_max_m - (0.005 + SIDE_MARGIN_M)).abs() < 1e-12);
-
-    // The shift never carries a cut past the far end (a short tumor, the jaws' 4 mm first).
-    let short = cut_schedule(&extent((-0.005, 0.005), (-0.004, 0.004)), 6, &surface).unwrap();
-    assert!((short.x_m[0] - 0.001).abs() < 1e-12);
-    assert_eq!(*short.x_m.last().unwrap(), -0.005, "{short:?}");
+    // A ridge as high as the kerf: the kerfs just touch.
+    assert!((pass_spacing_m(r, 0.01).unwrap() - 2.0 * r).abs() < 1e-15);
+    assert!(pass_spacing_m(r, 0.0).is_err() && pass_spacing_m(0.0, 1e-4).is_err());
 }
 
 #[test]
-fn schedule_is_clipped_to_the_surface_domain() {
-    // Fitted over |y| ≤ 6 mm only; the tumor with margin asks for −9 … +7 mm.
-    let surface = floor_surface(0.0375, 0.006);
-    let (lo, hi) = surface_domain(&surface);
-    assert!((lo[1] + 0.006).abs() < 1e-12 && (hi[1] - 0.006).abs() < 1e-12);
-    let s = cut_schedule(&extent((-0.010, 0.010), (-0.007, 0.005)), 6, &surface).unwrap();
-    assert_eq!(s.y_min_m, lo[1]);
-    assert!((s.y_max_m - 0.007).abs() > 1e-6 && s.y_max_m == hi[1].min(0.007));
-    // A tumor beyond the fitted length is an error, not an extrapolated path.
-    let short = floor_surface(0.008, 0.015);
-    assert!(matches!(
-        cut_schedule(&extent((-0.010, 0.010), (-0.004, 0.004)), 6, &short),
-        Err(PlannerError::OutsideDomain { .. })
-    ));
-    assert!(cut_schedule(&extent((-0.010, 0.010), (-0.004, 0.004)), 0, &surface).is_err());
-    assert!(cut_schedule(&extent((0.0, 0.003), (-0.004, 0.004)), 6, &surface).is_err());
+fn the_cycles_share_the_passes_from_the_jaws_to_the_far_end() {
+    let e = extent((-0.014, 0.016), (-0.004, 0.005));
+    let s = 0.001;
+    let first = cycle_schedule(&e, None, None, 6, s).unwrap().unwrap();
+    // Next to the jaws; 29 passes to 2 mm past the far end (28 mm at 1 mm), 5 now.
+    assert!(
+        (first.x_m[0] - (0.016 - JAW_CLEARANCE_M)).abs() < 1e-12,
+        "{first:?}"
+    );
+    assert_eq!(first.x_m.len(), 5);
+    for w in first.x_m.windows(2) {
+        assert!(((w[0] - w[1]) - s).abs() < 1e-12);
+    }
+    assert!((first.next_x_m.unwrap() - (first.x_m[4] - s)).abs() < 1e-12);
+    assert!((first.y_min_m - (-0.004 - SIDE_MARGIN_M)).abs() < 1e-12);
+    assert!((first.y_max_m - (0.005 + SIDE_MARGIN_M)).abs() < 1e-12);
+    // Where the cell knows the jaws, the first pass goes there (never past the tumor's end).
+    let near = cycle_schedule(&e, None, Some(0.0135), 6, s)
+        .unwrap()
+        .unwrap();
+    assert_eq!(near.x_m[0], 0.0135);
+    let past = cycle_schedule(&e, None, Some(0.03), 6, s).unwrap().unwrap();
+    assert_eq!(past.x_m[0], 0.016);
+    // Cycle after cycle from the front, the last cycle ending on the far end.
+    let mut front = *first.x_m.last().unwrap();
+    let mut all = first.x_m.clone();
+    for left in (1..=5).rev() {
+        let c = cycle_schedule(&e, Some(front), None, left, s)
+            .unwrap()
+            .unwrap();
+        assert!((c.x_m[0] - (front - s)).abs() < 1e-12);
+        front = *c.x_m.last().unwrap();
+        all.extend(&c.x_m);
+    }
+    assert_eq!(front, -0.014 - SIDE_MARGIN_M);
+    assert_eq!(all.len(), 29);
+    assert!(
+        all.windows(2)
+            .all(|w| w[0] - w[1] <= s + 1e-12 && w[0] > w[1])
+    );
+    // Nothing left beyond the front: no cycle.
+    assert!(
+        cycle_schedule(&e, Some(-0.016), None, 3, s)
+            .unwrap()
+            .is_none()
+    );
+    // A tumor no longer than the jaw clearance, no cycles or no spacing: errors.
+    assert!(cycle_schedule(&extent((0.0, 0.003), (-0.004, 0.004)), None, None, 6, s).is_err());
+    assert!(cycle_schedule(&e, None, None, 0, s).is_err());
+    assert!(cycle_schedule(&e, None, None, 6, 0.0).is_err());
 }

@@ -11,40 +11,7 @@ use carina_core::scene::CauteryConfig;
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Speeds below this are treated as this speed (a dwelling tip; m/s).
-pub const MIN_SPEED_M_PER_S: f64 = 0.0005;
-
-/// Kerf and char sizes that follow from the linear energy density `P / v`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct KerfModel {
-    /// Delivered energy per unit tip path length `P / max(v, v_min)` (J/m).
-    pub linear_energy_j_per_m: f64,
-    /// Radius around the energized electrode segment inside which tissue vaporizes (m).
-    pub kerf_radius_m: f64,
-    /// Thickness of the char layer beyond the kerf (m).
-    pub char_thickness_m: f64,
-}
-
-impl KerfModel {
-    /// `E' = P / max(v, v_min)`; vaporized area `A = η·E'/e_v`; kerf radius
-    /// `r_k = √(r_e² + A/π)`; char thickness `t_c = k_c·E'`. Zero power gives no kerf.
-    pub fn new(power_w: f64, speed_m_per_s: f64, c: &CauteryConfig) -> Self {
-        if power_w <= 0.0 {
-            return Self {
-                linear_energy_j_per_m: 0.0,
-                kerf_radius_m: 0.0,
-                char_thickness_m: 0.0,
-            };
-        }
-        let e = power_w / speed_m_per_s.max(MIN_SPEED_M_PER_S);
-        let area = c.efficiency * e / c.vaporization_energy_j_per_m3;
-        Self {
-            linear_energy_j_per_m: e,
-            kerf_radius_m: (c.electrode_radius_m.powi(2) + area / std::f64::consts::PI).sqrt(),
-            char_thickness_m: c.char_m_per_j_per_m * e,
-        }
-    }
-}
+pub use carina_core::kerf::{KerfModel, MIN_SPEED_M_PER_S};
 
 /// What one ablation step did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -234,14 +201,14 @@ impl TissueModel {
         let cr = kr + kerf.char_thickness_m;
         let sweep = Sweep::new(p.from.coords, p.to - p.from, e2);
         let vv = self.grid.voxel_volume_mm3();
-        let (rm, ch) = sweep_grid(&mut self.grid, &sweep, kr, cr);
+        let (rm, ch) = sweep_grid(&mut self.grid, &sweep, kr, cr, Some(&mut self.kerf_bottom));
         let mut report = to_report(rm, ch, vv);
         if let Some(flap) = &mut self.flap {
             let inv = flap.trachea_from_component.inverse();
             let from_c = inv * p.from;
             let to_c = inv * p.to;
             let s2 = Sweep::new(from_c.coords, to_c - from_c, inv * e2);
-            let (rm, ch) = sweep_grid(&mut flap.grid, &s2, kr, cr);
+            let (rm, ch) = sweep_grid(&mut flap.grid, &s2, kr, cr, None);
             report.add(&to_report(rm, ch, vv));
         }
         report.kerf_radius_m = kr;

@@ -65,6 +65,16 @@ impl Geometry {
         (x.abs() <= self.half_length_m && y.abs() <= r).then(|| -(r * r - y * y).max(0.0).sqrt())
     }
 
+    /// The goal surface of a cut `offset_m` clear of the wall: the lumen surface moved inward
+    /// along its normal by the offset, `−√((r − offset)² − y²)` over the pipe (`|y| < r −
+    /// offset`). The one definition the planner aims at, the resectable share is counted
+    /// above and the cut-surface RMSE is measured against.
+    pub fn goal_surface_z(&self, x: f64, y: f64, offset_m: f64) -> Option<f64> {
+        let r = self.inner_radius_m - offset_m;
+        (x.abs() <= self.half_length_m && y.abs() < r && r > 0.0)
+            .then(|| -(r * r - y * y).max(0.0).sqrt())
+    }
+
     /// True when `(x, y)` lies over the central hole.
     pub fn in_hole(&self, x: f64, y: f64) -> bool {
         x * x + y * y < self.hole_radius_m * self.hole_radius_m

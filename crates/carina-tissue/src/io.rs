@@ -19,7 +19,7 @@ use nalgebra::{Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"CARTISS\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 struct W(Vec<u8>);
 
@@ -197,6 +197,19 @@ impl TissueModel {
             w.f64(k.min_kerf_clearance_mm.unwrap_or(0.0));
             w.f64(k.tumor_severed_mm3);
         }
+        // The columns a kerf passed over, sparse: (column, lowest layer).
+        let cut: Vec<(usize, u16)> = self
+            .kerf_bottom
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| **b != u16::MAX)
+            .map(|(c, b)| (c, *b))
+            .collect();
+        w.u64(cut.len() as u64);
+        for (c, b) in cut {
+            w.u32(c as u32);
+            w.u32(u32::from(b));
+        }
         match &self.pending {
             None => w.u8(0),
             Some(p) => {
@@ -310,6 +323,19 @@ impl TissueModel {
                 tumor_severed_mm3: r.f64()?,
             });
         }
+        let [nx, ny, nz] = grid.dims();
+        let mut kerf_bottom = vec![u16::MAX; nx * ny];
+        let n = r.u64()?;
+        if n > (nx * ny) as u64 {
+            return Err(r.err("more cut columns than columns"));
+        }
+        for _ in 0..n {
+            let (c, b) = (r.u32()? as usize, r.u32()?);
+            if c >= nx * ny || b as usize >= nz {
+                return Err(r.err("cut column outside the grid"));
+            }
+            kerf_bottom[c] = b as u16;
+        }
         let pending = match r.u8()? {
             0 => None,
             1 => {
@@ -359,6 +385,7 @@ impl TissueModel {
             initial_counts,
             cuts,
             pending,
+            kerf_bottom,
         })
     }
 

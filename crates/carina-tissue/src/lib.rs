@@ -45,13 +45,26 @@
 //! tip by < half a voxel until [`TissueModel::flush_ablation`], which `begin_cut`, `retract`,
 //! `summary` and the exports apply themselves). Zero power removes nothing.
 //!
-//! # Retraction ([`TissueModel::retract`])
-//! A rigid hinge peel about the current cut front, documented in [`retract`]: tissue severed
-//! from the base moves into a separate rigid [`Flap`] component with its own
-//! `trachea_from_component` pose. The voxels are not resampled: the flap's grid keeps the
-//! pre-procedure lattice positions (component frame), so a ray caster transforms its ray by
-//! `trachea_from_component⁻¹` and walks [`Flap::grid`] like the main grid.
-//! [`TissueModel::material_at_point`] already looks in both.
+//! # What holds the tumor, and how the cuts free it ([`bond`], [`TissueModel::retract`])
+//! * **Bonds.** The tumor is the chicken base's protrusion through the trachea's hole, the
+//!   trachea is glued onto the base, and where the protrusion overhangs the lumen it only rests
+//!   on the mucosa: tumor–base and trachea–base faces bond, tumor–trachea faces do not.
+//! * **Tension tears the sheet at the notch.** A cut that keeps the clearance leaves a thin
+//!   sheet of tumor under its kerf; where that sheet meets tissue the cautery never reached,
+//!   the section drops from the full height to the sheet and the gripper's pull tears it there
+//!   (the lateral face between a voxel under a kerf and one in an uncut column does not hold).
+//! * **Undercutting.** So the cuts free the tumor once their kerfs, side by side, have severed
+//!   the stem over the hole: the planner spaces its passes for that (`carina-planner`'s
+//!   `pass_spacing_m`), and a piece joined to no anchor by holding faces is detached.
+//! * **The hinge.** Each retraction peels the severed tissue back about the current cut front
+//!   (the last place the cautery acted on tissue): the tissue on the gripper side of that
+//!   front which no holding face joins to an anchor *on that side* moves into a separate rigid
+//!   [`Flap`] and turns up about the front by the stage's travel over the hinge-to-grip
+//!   distance, opening the cut so that the next pass reaches tissue still attached. The flap
+//!   keeps the pre-procedure lattice positions (component frame, `trachea_from_component`); a
+//!   ray caster transforms its ray and walks [`Flap::grid`] like the main grid
+//!   ([`TissueModel::material_at_point`] looks in both). The flap is *detached* once none of
+//!   its voxels is held by anchored tissue of the main grid.
 //!
 //! # Metrics ([`TissueModel::summary`] → [`OutcomeSummary`])
 //! * **Tumor volume removed** (`tumor_volume_removed_pct`): as in the paper's pre/post CT
@@ -82,6 +95,7 @@
 //! * **Per-cut breakdown** (`cuts`): [`CutRecord`] per [`TissueModel::begin_cut`].
 
 pub mod ablation;
+pub mod bond;
 pub mod build;
 pub mod error;
 pub mod export;

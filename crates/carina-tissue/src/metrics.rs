@@ -1,8 +1,9 @@
 //! Outcome metrics, defined as the paper measures them (see the crate docs).
 
+use crate::bond::anchored_mask;
 use crate::material::Material;
 use crate::model::{CutRecord, TissueModel};
-use crate::retract::{anchored_mask, lattice_offset};
+use crate::retract::lattice_offset;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
@@ -58,6 +59,16 @@ pub struct OutcomeSummary {
     pub cut_surface_points: usize,
     /// Planned offset of the goal surface (mm).
     pub goal_offset_mm: f64,
+    /// Pre-procedure tumor above the goal surface (the true wall moved inward by the
+    /// offset, [`crate::Geometry::goal_surface_z`]): what a cut that keeps the clearance can
+    /// remove (mm³).
+    pub resectable_tumor_mm3: f64,
+    /// Of the resectable tumor, the share removed (vaporized or detached, %).
+    pub resectable_tumor_removed_pct: f64,
+    /// The pre-procedure tumor above the planned kerf floor of all cuts, as a share of the
+    /// tumor (%): what the plan, executed exactly, removes. Set by the runner that knows the
+    /// plan ([`TissueModel::tumor_above_pct`]); `None` here.
+    pub planned_tumor_removal_pct: Option<f64>,
     /// True when the retracted flap no longer touches the tissue.
     pub flap_detached: bool,
     /// Per-cut breakdown.
@@ -70,9 +81,36 @@ impl TissueModel {
     pub fn summary(&self, goal: &CutGoal) -> OutcomeSummary {
         let g = self.geometry;
         let off = goal.offset_m;
-        self.summary_with_surface(goal.offset_m, &|x, y| {
-            g.trachea_surface_z(x, y).map(|z| z + off)
-        })
+        self.summary_with_surface(goal.offset_m, &|x, y| g.goal_surface_z(x, y, off))
+    }
+
+    /// The share (%) of the pre-procedure tumor whose voxel centres lie above `floor(x, y)`
+    /// (trachea frame, m; `None` = nothing planned over that column).
+    pub fn tumor_above_pct(&self, floor: &dyn Fn(f64, f64) -> Option<f64>) -> f64 {
+        let [nx, ny, nz] = self.grid.dims();
+        let tumor = Material::Tumor;
+        let (mut above, mut all) = (0u64, 0u64);
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = self.grid.center_of(i, j, 0);
+                let f = floor(c.x, c.y);
+                for k in 0..nz {
+                    let n = self.grid.linear_index(i, j, k);
+                    if self.grid.voxels()[n].origin() != tumor {
+                        continue;
+                    }
+                    all += 1;
+                    if f.is_some_and(|f| self.grid.center_of(i, j, k).z > f) {
+                        above += 1;
+                    }
+                }
+            }
+        }
+        if all == 0 {
+            0.0
+        } else {
+            100.0 * above as f64 / all as f64
+        }
     }
 
     /// The outcome against an arbitrary goal surface `z = goal(x, y)` (trachea frame, m), e.g.
@@ -90,10 +128,36 @@ impl TissueModel {
         let vv = self.grid.voxel_volume_mm3();
         let flap_detached = self.flap_detached();
         // Volumes by pre-procedure label: vaporized, detached, remaining.
-        let anchored = anchored_mask(&self.grid, |_, _, _| true);
+        let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
         let (mut vap, mut det, mut rem) = ([0u64; 5], [0u64; 5], [0u64; 5]);
+        let [nx, ny, _] = self.grid.dims();
+        let foff = self
+            .flap
+            .as_ref()
+            .map(|f| lattice_offset(&self.grid, &f.grid));
+        let (mut resectable, mut resected) = (0u64, 0u64);
         for (n, v) in self.grid.voxels().iter().enumerate() {
             let o = v.origin() as usize;
+            if v.origin() == Material::Tumor {
+                let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+                let c = self.grid.center_of(i, j, k);
+                let g = self.geometry.goal_surface_z(c.x, c.y, offset_m);
+                if g.is_some_and(|g| c.z > g) {
+                    resectable += 1;
+                    let gone = if v.moved() {
+                        // In the flap: gone when the flap came away or the tissue was cut.
+                        let in_flap = self
+                            .flap
+                            .as_ref()
+                            .zip(foff)
+                            .and_then(|(f, o)| f.grid.voxel(i - o[0], j - o[1], k - o[2]));
+                        flap_detached || !in_flap.is_some_and(|f| f.material().is_tissue())
+                    } else {
+                        !v.material().is_tissue() || !anchored[n]
+                    };
+                    resected += u64::from(gone);
+                }
+            }
             if v.moved() {
                 continue;
             }
@@ -149,6 +213,13 @@ impl TissueModel {
             cut_surface_mean_error_mm: rmse.map(|r| r.1 * 1e3),
             cut_surface_points: rmse.map_or(0, |r| r.2),
             goal_offset_mm: offset_m * 1e3,
+            resectable_tumor_mm3: resectable as f64 * vv,
+            resectable_tumor_removed_pct: if resectable > 0 {
+                100.0 * resected as f64 / resectable as f64
+            } else {
+                0.0
+            },
+            planned_tumor_removal_pct: None,
             flap_detached,
             cuts: self.cuts.clone(),
         }

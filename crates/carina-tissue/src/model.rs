@@ -1,10 +1,10 @@
 //! The tissue model: the main voxel grid, the retracted flap component and the cut log.
 
-use crate::Result;
 use crate::build::{Geometry, build_grid};
 use crate::grid::{Aabb, VoxelGrid};
 use crate::material::{MATERIALS, Material};
 use crate::shape::TumorShape;
+use crate::{Result, TissueError};
 use carina_core::Pose;
 use carina_core::scene::Scene;
 use carina_core::scene::TissueConfig;
@@ -79,6 +79,9 @@ pub struct TissueModel {
     pub(crate) initial_counts: [u64; 5],
     pub(crate) cuts: Vec<CutRecord>,
     pub(crate) pending: Option<crate::ablation::PendingSweep>,
+    /// Per column of the main grid (`i + nx·j`): the lowest voxel layer any kerf reached, air
+    /// included (`u16::MAX`: never); what lies below it is under a kerf ([`crate::bond`]).
+    pub(crate) kerf_bottom: Vec<u16>,
 }
 
 impl TissueModel {
@@ -98,6 +101,17 @@ impl TissueModel {
         for v in grid.voxels() {
             initial_counts[v.material() as usize] += 1;
         }
+        let [nx, ny, nz] = grid.dims();
+        if nz >= usize::from(u16::MAX) {
+            return Err(TissueError::invalid(
+                "tissue",
+                "voxel_size_m",
+                format!(
+                    "{nz} voxel layers; the kerf record holds at most {}",
+                    u16::MAX - 1
+                ),
+            ));
+        }
         Ok(Self {
             config: config.clone(),
             seed,
@@ -107,6 +121,7 @@ impl TissueModel {
             initial_counts,
             cuts: Vec::new(),
             pending: None,
+            kerf_bottom: vec![u16::MAX; nx * ny],
         })
     }
 

@@ -1,18 +1,18 @@
 //! Retraction: the gripper peels the severed tissue back about the current cut front.
 //!
-//! Model (a rigid hinge peel): at each retraction the tissue on the flap side of the hinge
-//! plane (through `hinge_point`, normal `flap_direction`, both horizontal) that is no longer
-//! connected — within that half-space, by 6-connectivity through tissue voxels — to anchored
-//! tissue (voxels whose pre-procedure label is base or trachea and which are still in place)
-//! has been severed from the base. It moves out of the main grid into the [`Flap`] component,
-//! joining the tissue severed by earlier cuts, and the whole flap is rotated as one rigid body
-//! by `peel_angle_rad` about the hinge line (through `hinge_point`, along
+//! Model (a rigid hinge peel; the holding rule is [`crate::bond`]): at each retraction the
+//! tissue on the flap side of the hinge plane (through `hinge_point`, normal `flap_direction`,
+//! both horizontal) that no chain of holding faces — within that half-space — joins to an
+//! anchor has been severed from the base. It moves out of the main grid into the [`Flap`]
+//! component, joining the tissue severed by earlier cuts, and the whole flap is rotated as one
+//! rigid body by `peel_angle_rad` about the hinge line (through `hinge_point`, along
 //! `flap_direction × ẑ`), so its free end lifts up and back over the cut front and the
 //! freshly cut boundary is exposed to the camera. Each retraction re-hinges the flap at the
 //! given front (the pose is not cumulative). Collisions of the flap with other tissue are
-//! not modelled. The flap is *detached* once none of its voxels is a face neighbour (in the
-//! pre-procedure lattice) of tissue still in the main grid.
+//! not modelled. The flap is *detached* once none of its voxels is held (in the pre-procedure
+//! lattice) by anchored tissue of the main grid.
 
+use crate::bond::{Bonds, anchored_mask};
 use crate::grid::{NEIGHBOURS_6, VoxelGrid, offset};
 use crate::material::{Material, Voxel};
 use crate::model::{Flap, TissueModel};
@@ -46,81 +46,6 @@ pub struct RetractReport {
     pub flap_volume_mm3: f64,
     /// True when the flap no longer touches tissue in the main grid.
     pub flap_detached: bool,
-}
-
-/// Marks tissue voxels reachable from anchored voxels (pre-procedure base/trachea still in
-/// place) through tissue, restricted to voxels where `region(i, j, k)` holds.
-pub(crate) fn anchored_mask(
-    grid: &VoxelGrid,
-    region: impl Fn(usize, usize, usize) -> bool,
-) -> Vec<bool> {
-    let [nx, ny, nz] = grid.dims();
-    let plane = nx * ny;
-    let mut seen = vec![false; grid.len()];
-    let mut stack: Vec<usize> = Vec::new();
-    let vox = grid.voxels();
-    // The anchors are marked first; only the tissue they do not cover needs a flood: it
-    // starts from the unmarked tissue voxels next to an anchor (the set reached is the same
-    // as flooding from every anchor, without stacking millions of them).
-    for k in 0..nz {
-        for j in 0..ny {
-            let row = (k * ny + j) * nx;
-            for (i, v) in vox[row..row + nx].iter().enumerate() {
-                if v.material().is_tissue() && v.origin().is_healthy() && region(i, j, k) {
-                    seen[row + i] = true;
-                }
-            }
-        }
-    }
-    for k in 0..nz {
-        for j in 0..ny {
-            let row = (k * ny + j) * nx;
-            for i in 0..nx {
-                let n = row + i;
-                if seen[n] || !vox[n].material().is_tissue() {
-                    continue;
-                }
-                let touches = (i > 0 && seen[n - 1])
-                    || (i + 1 < nx && seen[n + 1])
-                    || (j > 0 && seen[n - nx])
-                    || (j + 1 < ny && seen[n + nx])
-                    || (k > 0 && seen[n - plane])
-                    || (k + 1 < nz && seen[n + plane]);
-                if touches && region(i, j, k) {
-                    seen[n] = true;
-                    stack.push(n);
-                }
-            }
-        }
-    }
-    while let Some(n) = stack.pop() {
-        let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
-        let mut visit = |m: usize, a: usize, b: usize, c: usize| {
-            if !seen[m] && vox[m].material().is_tissue() && region(a, b, c) {
-                seen[m] = true;
-                stack.push(m);
-            }
-        };
-        if i > 0 {
-            visit(n - 1, i - 1, j, k);
-        }
-        if i + 1 < nx {
-            visit(n + 1, i + 1, j, k);
-        }
-        if j > 0 {
-            visit(n - nx, i, j - 1, k);
-        }
-        if j + 1 < ny {
-            visit(n + nx, i, j + 1, k);
-        }
-        if k > 0 {
-            visit(n - plane, i, j, k - 1);
-        }
-        if k + 1 < nz {
-            visit(n + plane, i, j, k + 1);
-        }
-    }
-    seen
 }
 
 /// The rigid hinge rotation of a retraction, `trachea_from_component`.
@@ -179,7 +104,9 @@ impl TissueModel {
         let c0 = (grid.center_of(0, 0, 0) - h).dot(&s);
         let (ax, ay) = (s.x * grid.voxel_size_m(), s.y * grid.voxel_size_m());
         let side = |i: usize, j: usize, _k: usize| c0 + i as f64 * ax + j as f64 * ay > 0.0;
-        let anchored = anchored_mask(grid, side);
+        let anchored = anchored_mask(grid, &self.kerf_bottom, side);
+        // The sheet under a kerf is below the cut: it stays, whatever it is joined to.
+        let bonds = Bonds::of(grid, &self.kerf_bottom);
         let [nx, ny, nz] = grid.dims();
         let mut severed: Vec<usize> = Vec::new();
         let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
@@ -187,7 +114,11 @@ impl TissueModel {
             for j in 0..ny {
                 for i in 0..nx {
                     let n = grid.linear_index(i, j, k);
-                    if !anchored[n] && grid.voxels()[n].material().is_tissue() && side(i, j, k) {
+                    if !anchored[n]
+                        && grid.voxels()[n].material().is_tissue()
+                        && side(i, j, k)
+                        && !bonds.under_kerf(n)
+                    {
                         severed.push(n);
                         for (a, c) in [i, j, k].into_iter().enumerate() {
                             lo[a] = lo[a].min(c);
@@ -236,13 +167,17 @@ impl TissueModel {
         })
     }
 
-    /// True when a flap exists and none of its tissue voxels touches (face neighbour in the
-    /// pre-procedure lattice) tissue still in the main grid.
+    /// True when a flap exists and none of its tissue voxels is held ([`Bonds::holds`], as a
+    /// face neighbour in the pre-procedure lattice) by anchored tissue of the main grid.
     pub fn flap_detached(&self) -> bool {
         let Some(f) = &self.flap else {
             return false;
         };
         let off = lattice_offset(&self.grid, &f.grid);
+        let bonds = Bonds::of(&self.grid, &self.kerf_bottom);
+        // Only tissue that is itself held in place can hold the flap: a free piece it touches
+        // comes away with it.
+        let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
         let [fx, fy, fz] = f.grid.dims();
         for k in 0..fz {
             for j in 0..fy {
@@ -251,8 +186,13 @@ impl TissueModel {
                         continue;
                     }
                     let (a, b, c) = (i + off[0], j + off[1], k + off[2]);
+                    let n = self.grid.linear_index(a, b, c);
+                    let fv = f.grid.voxels()[f.grid.linear_index(i, j, k)];
                     let touches = NEIGHBOURS_6.iter().any(|d| {
-                        offset(a, b, c, *d).is_some_and(|[x, y, z]| self.grid.is_occupied(x, y, z))
+                        offset(a, b, c, *d).is_some_and(|[x, y, z]| {
+                            let m = self.grid.linear_index(x, y, z);
+                            anchored[m] && bonds.holds(n, fv, m, self.grid.voxels()[m])
+                        })
                     });
                     if touches {
                         return false;
@@ -312,89 +252,4 @@ impl TissueModel {
 pub(crate) fn lattice_offset(main: &VoxelGrid, sub: &VoxelGrid) -> [usize; 3] {
     let d = (sub.origin_m() - main.origin_m()) / main.voxel_size_m();
     [d.x, d.y, d.z].map(|c| c.round().max(0.0) as usize)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::material::Voxel;
-
-    /// The flood from every anchor at once (the reference).
-    fn anchored_reference(
-        grid: &VoxelGrid,
-        region: impl Fn(usize, usize, usize) -> bool,
-    ) -> Vec<bool> {
-        let [nx, ny, nz] = grid.dims();
-        let plane = nx * ny;
-        let vox = grid.voxels();
-        let mut seen = vec![false; grid.len()];
-        let mut stack = Vec::new();
-        for (n, v) in vox.iter().enumerate() {
-            if v.material().is_tissue()
-                && v.origin().is_healthy()
-                && region(n % nx, (n / nx) % ny, n / plane)
-            {
-                seen[n] = true;
-                stack.push(n);
-            }
-        }
-        while let Some(n) = stack.pop() {
-            let (i, j, k) = (n % nx, (n / nx) % ny, n / plane);
-            let mut near = Vec::new();
-            if i > 0 {
-                near.push((n - 1, i - 1, j, k));
-            }
-            if i + 1 < nx {
-                near.push((n + 1, i + 1, j, k));
-            }
-            if j > 0 {
-                near.push((n - nx, i, j - 1, k));
-            }
-            if j + 1 < ny {
-                near.push((n + nx, i, j + 1, k));
-            }
-            if k > 0 {
-                near.push((n - plane, i, j, k - 1));
-            }
-            if k + 1 < nz {
-                near.push((n + plane, i, j, k + 1));
-            }
-            for (m, a, b, c) in near {
-                if !seen[m] && vox[m].material().is_tissue() && region(a, b, c) {
-                    seen[m] = true;
-                    stack.push(m);
-                }
-            }
-        }
-        seen
-    }
-
-    #[test]
-    fn anchored_mask_matches_the_flood_from_every_anchor() {
-        let mut state = 99u64;
-        let mut rnd = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
-        for case in 0..6 {
-            let mut g = VoxelGrid::new([23, 17, 11], nalgebra::Point3::origin(), 1.0);
-            for v in g.voxels_mut() {
-                *v = match rnd() % 6 {
-                    0 | 1 => Voxel::AIR,
-                    2 => Voxel::pristine(Material::Base),
-                    3 => Voxel::pristine(Material::Trachea).with_material(Material::Char),
-                    _ => Voxel::pristine(Material::Tumor),
-                };
-            }
-            let cut = case * 3;
-            let side = move |i: usize, j: usize, _k: usize| i + j > cut;
-            assert_eq!(anchored_mask(&g, side), anchored_reference(&g, side));
-            assert_eq!(
-                anchored_mask(&g, |_, _, _| true),
-                anchored_reference(&g, |_, _, _| true)
-            );
-        }
-    }
 }

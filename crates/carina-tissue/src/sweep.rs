@@ -138,11 +138,15 @@ fn row_interval(slabs: &[Slab], y: f64, z: f64) -> Option<(f64, f64)> {
 
 /// Vaporizes tissue within `kerf_r` of the sweep and chars tissue within `char_r`; returns
 /// (removed voxels by origin material, newly charred voxels).
+/// Rasterizes `sweep` into `grid`: tissue within `kerf_r` vaporizes, tissue within `char_r`
+/// chars. With `kerf_bottom` (one entry per grid column, `i + nx·j`), also lowers each
+/// column's record of the lowest voxel the kerf reached, air included.
 pub(crate) fn sweep_grid(
     grid: &mut VoxelGrid,
     sweep: &Sweep,
     kerf_r: f64,
     char_r: f64,
+    mut kerf_bottom: Option<&mut [u16]>,
 ) -> ([u64; 5], u64) {
     let mut removed = [0u64; 5];
     let mut charred = 0u64;
@@ -190,11 +194,20 @@ pub(crate) fn sweep_grid(
             for i in i0..=i1 as usize {
                 let v = data[row + i];
                 let m = v.material();
-                if m == Material::Air {
+                if m == Material::Air && kerf_bottom.is_none() {
                     continue;
                 }
                 let p = Vector3::new(origin.x + (i as f64 + 0.5) * s, y, z);
                 let d2 = sweep.dist2(&p);
+                if let Some(b) = kerf_bottom.as_deref_mut()
+                    && d2 <= kr2
+                {
+                    let c = &mut b[i + nx * j];
+                    *c = (*c).min(k as u16);
+                }
+                if m == Material::Air {
+                    continue;
+                }
                 if d2 <= kr2 {
                     removed[v.origin() as usize] += 1;
                     data[row + i] = v.with_material(Material::Air);
@@ -287,7 +300,7 @@ mod tests {
             let e2 = e2.normalize() * 0.005;
             let sw = Sweep::new(o, e1, e2);
             let (kr, cr) = (0.0004 + 0.001 * rnd(), 0.0016 + 0.0005 * rnd());
-            let got = sweep_grid(&mut a, &sw, kr, cr);
+            let got = sweep_grid(&mut a, &sw, kr, cr, None);
             let want = sweep_grid_reference(&mut b, &sw, kr, cr);
             assert_eq!(got, want, "case {case}");
             assert!(a == b, "case {case}");

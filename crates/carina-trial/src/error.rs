@@ -27,6 +27,9 @@ pub enum TrialError {
     /// The workflow refused its configuration, or a result file could not be written.
     #[error(transparent)]
     Workflow(#[from] carina_workflow::WorkflowError),
+    /// The planner could not load the cell geometry it checks cuts against.
+    #[error(transparent)]
+    Planner(#[from] carina_planner::PlannerError),
     /// A folder could not be created.
     #[error("{}: {source}", path.display())]
     Io {

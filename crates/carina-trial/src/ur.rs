@@ -101,11 +101,15 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     }
     cell.cautery.set_power_w(0.0)?;
 
+    // The cell file names no gripper: the cut is checked against nothing but the wall.
+    let tool_solids = carina_planner::tool_solids(&proc.tool_urdf)?;
     let model = CellModel {
         arm: &arm,
         world_from_base: cfg.robots.ur10e.base.to_pose(),
         world_from_trachea: proc.tissue_pose.to_pose(),
         home_q_rad: home,
+        tool_solids: &tool_solids,
+        obstacles_in_trachea: &[],
     };
     let mut pcfg = ProcedureConfig::from_sections(&planner, &cfg.supervisor, &cfg.cautery);
     pcfg.grip_x_m = proc.grip_x_m;

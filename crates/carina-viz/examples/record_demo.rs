@@ -154,6 +154,7 @@ fn path(i: usize, cuts: u32, z: &dyn Fn(f64, f64) -> f64) -> PlannedPath {
     PlannedPath {
         index: i,
         x_m: x,
+        pass_x_m: vec![x],
         points_in_trachea,
     }
 }

@@ -4,6 +4,10 @@ use crate::{Result, WorkflowError};
 use carina_core::scene::{CauteryConfig, PlannerConfig, SupervisorConfig};
 use std::time::Duration;
 
+/// Gap kept between the first pass's kerf and the gripper's jaws (m): the kerf radius is a
+/// model and the jaws' placement is known to the half millimetre.
+pub const JAW_SAFETY_M: f64 = 0.0005;
+
 /// Everything the procedure needs besides the devices and the cell model.
 #[derive(Debug, Clone)]
 pub struct ProcedureConfig {
@@ -15,6 +19,9 @@ pub struct ProcedureConfig {
     pub power_w: f64,
     /// Tool speed along the cut (m/s).
     pub speed_m_per_s: f64,
+    /// The cautery's kerf parameters (electrode, active length, tissue response): with the
+    /// power and speed they give the kerf radius the planner keeps clear of the wall.
+    pub cautery: CauteryConfig,
     /// How far the gripper tensions the tumor after each cut (m).
     pub tension_per_cut_m: f64,
     /// How many times one cycle may re-image after a rejection before the procedure stops.
@@ -28,6 +35,10 @@ pub struct ProcedureConfig {
     /// clearance inside `grip − 1 mm`, whatever perception says (a tumor lobe may reach past
     /// the jaws, so its perceived end is no guide to where they are).
     pub grip_x_m: Option<f64>,
+    /// How far the jaws reach along the airway either side of the grip point (m; the
+    /// gripper's 6 mm jaws): with `grip_x_m` known, the first pass's kerf stops
+    /// [`JAW_SAFETY_M`] short of the jaws' −x face.
+    pub jaw_half_length_m: f64,
     /// Extra time a motion may take past its planned duration before it is a fault.
     pub motion_margin: Duration,
 }
@@ -46,6 +57,7 @@ impl ProcedureConfig {
         Self {
             power_w: cautery.power_w,
             speed_m_per_s: cautery.speed_m_per_s,
+            cautery: *cautery,
             tension_per_cut_m: planner.tension_per_cut_m,
             ..Self::new(planner.clone(), *supervisor)
         }
@@ -60,9 +72,11 @@ impl ProcedureConfig {
             supervisor,
             power_w: 24.0,
             speed_m_per_s: 0.002,
+            cautery: CauteryConfig::default(),
             max_reimages: 2,
             gripper_margin_m: 0.002,
             grip_x_m: None,
+            jaw_half_length_m: 0.003,
             motion_margin: Duration::from_secs(5),
         }
     }
@@ -83,6 +97,9 @@ impl ProcedureConfig {
         }
         if !(self.tension_per_cut_m.is_finite() && self.tension_per_cut_m >= 0.0) {
             return err("tension_per_cut_m", "must be finite and ≥ 0");
+        }
+        if !(self.jaw_half_length_m.is_finite() && self.jaw_half_length_m >= 0.0) {
+            return err("jaw_half_length_m", "must be finite and ≥ 0");
         }
         if !(self.gripper_margin_m.is_finite() && self.gripper_margin_m >= 0.0) {
             return err("gripper_margin_m", "must be finite and ≥ 0");

@@ -3,19 +3,19 @@
 //! tension*, until every planned cut is made, the tumor is gone, the supervisor stops it or a
 //! stage fails. Any failure switches the cautery off and stops the arm before it is reported.
 
-use crate::config::ProcedureConfig;
+use crate::config::{JAW_SAFETY_M, ProcedureConfig};
 use crate::observer::Observer;
 use crate::record::{CycleRecord, Report};
 use crate::state::{Ended, Stage};
 use crate::{Result, WorkflowError};
-use carina_core::{DetectionClass, LabeledBox, Pose};
+use carina_core::{DetectionClass, KerfModel, LabeledBox, Pose};
 use carina_hal::sequence::run_motion_until;
 use carina_hal::{
     Arm, Cautery, Clock, CutReview, Decision, Gripper, HalError, Interrupt, RgbdCamera,
     SegmentationReview, Supervisor, safety,
 };
 use carina_perception::{Detector, Segmentation, Segmenter, segment_frame};
-use carina_planner::{CellModel, CutSchedule, PlannedPath};
+use carina_planner::{CellModel, CutTool, PlannedPath};
 use nalgebra::Point3;
 use std::time::Instant;
 
@@ -48,6 +48,9 @@ pub struct Perception<'a> {
     pub segmenter: &'a dyn Segmenter,
 }
 
+/// Step by which the first pass backs away from the jaws until the tool clears them (m).
+const COLLISION_BACKOFF_M: f64 = 0.00025;
+
 /// What a cycle came to.
 enum CycleEnd {
     /// The cut was made.
@@ -67,10 +70,28 @@ struct Failure {
 /// The state carried from one cycle to the next.
 #[derive(Default)]
 struct Carry {
-    schedule: Option<CutSchedule>,
+    /// Every pass cut so far, in order (m along the airway).
+    passes_x_m: Vec<f64>,
     tumor_length_m: Option<f64>,
-    /// Path i + 1 as planned in cycle i.
-    predicted: Option<PlannedPath>,
+    /// The tumor's extent in the first snapshot.
+    first_extent: Option<carina_planner::TumorExtent>,
+    /// The next cycle's first pass as predicted in this cycle, with the y range and top it
+    /// was planned over.
+    predicted: Option<Prediction>,
+}
+
+/// A pass planned one cycle ahead, and what it was planned over.
+struct Prediction {
+    path: PlannedPath,
+    y_range_m: (f64, f64),
+    z_top_m: f64,
+}
+
+/// The plan of one attempt before review.
+struct Plan {
+    path: PlannedPath,
+    next: Option<Prediction>,
+    rmse_m: Option<f64>,
 }
 
 /// One run of the procedure.
@@ -174,12 +195,7 @@ pub fn run(
         cycles,
         unfinished,
         ended,
-        schedule_x_m: run
-            .carry
-            .schedule
-            .as_ref()
-            .map(|s| s.x_m.clone())
-            .unwrap_or_default(),
+        schedule_x_m: run.carry.passes_x_m.clone(),
         tumor_length_m: run.carry.tumor_length_m,
     })
 }
@@ -356,42 +372,16 @@ impl Run<'_, '_> {
         rec.surface_fit_rmse_m = surface.rmse_m(&trachea);
 
         self.enter(rec, Stage::Planning)?;
-        let schedule = match &self.carry.schedule {
-            Some(s) => s.clone(),
-            None => {
-                let tumor = self.in_trachea(&seg.tumor_cloud_in_world);
-                let mut extent = carina_planner::tumor_extent(&tumor).in_stage(Stage::Planning)?;
-                self.carry.tumor_length_m = Some(extent.x_max_m - extent.x_min_m);
-                extent.x_max_m -= self.cfg.gripper_margin_m;
-                if let Some(g) = self.cfg.grip_x_m {
-                    // The grip point sits 1 mm outside the tumor end the jaw clearance assumes.
-                    extent.x_max_m = extent.x_max_m.min(g - 0.001);
-                }
-                let s = carina_planner::cut_schedule(&extent, p.cuts, &surface)
-                    .in_stage(Stage::Planning)?;
-                self.carry.schedule = Some(s.clone());
-                s
-            }
+        let trust = carina_planner::FitTrust::new(&surface, &trachea);
+        let Some(plan) = self
+            .plan(rec, seg, &surface, &trust)
+            .in_stage(Stage::Planning)?
+        else {
+            return Ok(Attempt::NoTumor);
         };
-        let schedule = &schedule;
-        let index = cycle as usize;
-        let path = carina_planner::plan_path(&surface, schedule, index, p.offset_m)
-            .in_stage(Stage::Planning)?;
-        let next = if index + 1 < schedule.x_m.len() {
-            Some(
-                carina_planner::plan_path(&surface, schedule, index + 1, p.offset_m)
-                    .in_stage(Stage::Planning)?,
-            )
-        } else {
-            None
-        };
-        let rmse = match &self.carry.predicted {
-            Some(pred) if pred.index == index => {
-                Some(carina_planner::path_rmse_m(pred, &path).in_stage(Stage::Planning)?)
-            }
-            _ => None,
-        };
+        let (path, rmse) = (plan.path, plan.rmse_m);
         rec.cut_x_m = path.x_m;
+        rec.passes = path.pass_x_m.len();
         rec.cut_length_m = path
             .points_in_trachea
             .windows(2)
@@ -400,7 +390,9 @@ impl Run<'_, '_> {
         rec.self_supervision_rmse_m = rmse;
         let threshold_m = self.cfg.supervisor.self_supervision_threshold_m;
         rec.self_supervision_flagged = rmse.is_some_and(|r| r >= threshold_m);
-        self.observer.planned(cycle, &surface, &path, next.as_ref());
+        let next = plan.next;
+        self.observer
+            .planned(cycle, &surface, &path, next.as_ref().map(|n| &n.path));
 
         self.enter(rec, Stage::CutReview)?;
         let cut_path = carina_planner::to_cut_path(
@@ -428,6 +420,147 @@ impl Run<'_, '_> {
             )),
             Decision::Reject { reason } => Ok(Attempt::Retry(Stage::CutReview, reason)),
         }
+    }
+
+    /// The electrode as the planner sees it: the kerf at the planned power and speed.
+    fn tool(&self) -> CutTool {
+        let kerf = KerfModel::new(self.cfg.power_w, self.cfg.speed_m_per_s, &self.cfg.cautery);
+        CutTool {
+            kerf_radius_m: kerf.kerf_radius_m,
+            active_length_m: self.cfg.cautery.active_length_m,
+            pitch_rad: self.cfg.planner.pitch_rad,
+        }
+    }
+
+    /// This cycle's passes from the tumor as imaged now (`None`: no tumor left beyond the
+    /// last pass), the self-supervision RMSE of the pass predicted last cycle, and the
+    /// prediction of the next cycle's first pass.
+    fn plan(
+        &mut self,
+        rec: &CycleRecord,
+        seg: &Segmentation,
+        surface: &carina_surface::FittedSurface,
+        trust: &carina_planner::FitTrust,
+    ) -> carina_planner::Result<Option<Plan>> {
+        let p = &self.cfg.planner;
+        let tool = self.tool();
+        let spacing = carina_planner::pass_spacing_m(tool.kerf_radius_m, p.scallop_height_m)?;
+        let front = self.carry.passes_x_m.last().copied();
+        // The tumor still to cut: what lies beyond the last kerf (the severed part is peeled
+        // back over the front, toward the gripper).
+        let tumor: Vec<Point3<f64>> = self
+            .in_trachea(&seg.tumor_cloud_in_world)
+            .into_iter()
+            .filter(|q| front.is_none_or(|f| q.x < f - tool.kerf_radius_m))
+            .collect();
+        let mut first_x = None;
+        let extent = match self.carry.first_extent {
+            None => {
+                let mut extent = carina_planner::tumor_extent(&tumor)?;
+                self.carry.tumor_length_m = Some(extent.length_m());
+                self.carry.first_extent = Some(extent);
+                // The segmented tumor bleeds past its true end, where the jaws sit.
+                extent.x_max_m -= self.cfg.gripper_margin_m;
+                first_x = self
+                    .cfg
+                    .grip_x_m
+                    .map(|g| g - self.cfg.jaw_half_length_m - JAW_SAFETY_M - tool.kerf_radius_m);
+                extent
+            }
+            // Cutting works from the gripper side: the far end and the sides do not move, and
+            // a thin edge seen in cycle 0 may fade from later snapshots (or the whole rest,
+            // when it lies low against the wall); the band goes on to the far end seen.
+            Some(e0) if tumor.len() < carina_planner::MIN_TUMOR_POINTS => e0,
+            Some(e0) => {
+                let mut extent = carina_planner::tumor_extent(&tumor)?;
+                extent.x_min_m = extent.x_min_m.min(e0.x_min_m);
+                extent.y_min_m = extent.y_min_m.min(e0.y_min_m);
+                extent.y_max_m = extent.y_max_m.max(e0.y_max_m);
+                extent
+            }
+        };
+        let cycles_left = p.cuts - rec.cycle;
+        let index = rec.cycle as usize;
+        // The first cut goes as close to the jaws as the tool clears them by the margin; any
+        // other collision is a refusal.
+        let (schedule, path) = loop {
+            let Some(schedule) =
+                carina_planner::cycle_schedule(&extent, front, first_x, cycles_left, spacing)?
+            else {
+                return Ok(None);
+            };
+            let path = match carina_planner::plan_band(
+                surface, trust, &schedule, p.offset_m, &tool, index,
+            ) {
+                // All the tumor left lies within the clearance: done.
+                Err(carina_planner::PlannerError::NothingToCut { .. }) => return Ok(None),
+                r => r?,
+            };
+            let hit = carina_planner::first_collision(
+                &path,
+                p.pitch_rad,
+                self.cell.tool_solids,
+                self.cell.obstacles_in_trachea,
+                JAW_SAFETY_M,
+            );
+            match hit {
+                None => break (schedule, path),
+                Some(_)
+                    if front.is_none()
+                        && schedule.x_m[0] - COLLISION_BACKOFF_M > extent.x_min_m =>
+                {
+                    first_x = Some(schedule.x_m[0] - COLLISION_BACKOFF_M);
+                }
+                Some(c) => {
+                    let tip = path.points_in_trachea[c.sample];
+                    return Err(carina_planner::PlannerError::Collision {
+                        index,
+                        tool: c.tool,
+                        obstacle: c.obstacle,
+                        tip_m: [tip.x, tip.y, tip.z],
+                        distance_m: c.distance_m,
+                        margin_m: JAW_SAFETY_M,
+                    });
+                }
+            }
+        };
+        let rmse_m = match &self.carry.predicted {
+            Some(pred) => {
+                let now = carina_planner::plan_pass(
+                    surface,
+                    trust,
+                    pred.path.x_m,
+                    pred.y_range_m,
+                    pred.z_top_m,
+                    p.offset_m,
+                    &tool,
+                    pred.path.index,
+                )?;
+                Some(carina_planner::path_rmse_m(&pred.path, &now)?)
+            }
+            None => None,
+        };
+        let y_range_m = (schedule.y_min_m, schedule.y_max_m);
+        // A prediction that cannot be planned on this snapshot is simply not made.
+        let next = schedule.next_x_m.and_then(|x| {
+            carina_planner::plan_pass(
+                surface,
+                trust,
+                x,
+                y_range_m,
+                schedule.z_top_m,
+                p.offset_m,
+                &tool,
+                rec.cycle as usize + 1,
+            )
+            .ok()
+            .map(|path| Prediction {
+                path,
+                y_range_m,
+                z_top_m: schedule.z_top_m,
+            })
+        });
+        Ok(Some(Plan { path, next, rmse_m }))
     }
 
     /// Reach-in, resect, retract, tension.
@@ -465,6 +598,8 @@ impl Run<'_, '_> {
 
         self.enter(rec, Stage::Retract)?;
         safety::guarded(cautery, &[arm], || run_motion(&traj.retract)).in_stage(Stage::Retract)?;
+
+        self.carry.passes_x_m.extend(&path.pass_x_m);
 
         self.enter(rec, Stage::Tension)?;
         if self.cfg.tension_per_cut_m > 0.0 {

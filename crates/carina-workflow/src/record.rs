@@ -26,11 +26,14 @@ pub struct CycleRecord {
     pub tumor_points: usize,
     /// RMSE of the surface fit to the trachea cloud (m).
     pub surface_fit_rmse_m: f64,
-    /// Position of the cut along the airway (trachea frame, m).
+    /// Position of the cycle's first pass along the airway (trachea frame, m).
     pub cut_x_m: f64,
-    /// Length of the cut path, one way (m).
+    /// Passes the cycle's cut made across the airway.
+    pub passes: usize,
+    /// Length of the cut path, all passes and the steps between them (m).
     pub cut_length_m: f64,
-    /// RMSE between this cut as predicted last cycle and as planned now (m); none in cycle 0.
+    /// RMSE between this cycle's first pass as predicted last cycle and the same pass
+    /// planned on this cycle's snapshot (m); none in cycle 0.
     pub self_supervision_rmse_m: Option<f64>,
     /// The RMSE was at or above the supervisor's threshold.
     pub self_supervision_flagged: bool,
@@ -58,7 +61,7 @@ pub struct Report {
     pub unfinished: Option<CycleRecord>,
     /// How the run ended.
     pub ended: Ended,
-    /// Cut positions along the airway planned in cycle 0 (trachea frame, m).
+    /// Positions along the airway of every pass cut, in order (trachea frame, m).
     pub schedule_x_m: Vec<f64>,
     /// Tumor length along the airway measured in cycle 0 (m).
     pub tumor_length_m: Option<f64>,

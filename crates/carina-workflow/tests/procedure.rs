@@ -319,6 +319,8 @@ fn go_until(
         world_from_base: world_from_base(),
         world_from_trachea: Pose::identity(),
         home_q_rad: HOME,
+        tool_solids: &[],
+        obstacles_in_trachea: &[],
     };
     let dev = Devices {
         arm: rig.arm.as_ref(),
@@ -357,16 +359,29 @@ fn three_cuts_end_to_end() {
     };
     let r = rig(3, None, 0.03);
     let report = go(&r, &camera_of(&frames), &ApproveAll, &perception);
-    assert_eq!(report.ended, Ended::CutsDone, "{:?}", report.ended);
-    assert_eq!(report.cycles.len(), 3);
-    // The tumor spans x in ±8 mm; the schedule shifts by L / 3 toward −x.
+    // The same frame every cycle: the passes run out over the tumor's low far edge, which lies
+    // within the clearance, before the budget does — the run ends with nothing left to cut.
+    assert!(
+        matches!(report.ended, Ended::CutsDone | Ended::TumorDetached { .. }),
+        "{:?}",
+        report.ended
+    );
+    let n = report.cycles.len();
+    assert!(n >= 2, "{n} cycles");
+    // The tumor spans x in ±8 mm; the passes step toward −x by the kerf-model spacing, each
+    // cycle taking its share of those left.
     let l = report.tumor_length_m.unwrap();
     assert!((l - 0.016).abs() < 0.0015, "tumor length {l}");
     let x = &report.schedule_x_m;
-    assert!(x[0] > x[1] && x[1] > x[2], "{x:?}");
-    // The gripper-side margin shortens the span the cuts share.
-    assert!(((x[0] - x[1]) - (l - 0.002) / 3.0).abs() < 1e-9, "{x:?}");
-    // The same frame every cycle: the predicted path is exactly the planned one.
+    assert!(x.len() > 3 * n, "{x:?}");
+    let kerf = carina_core::KerfModel::new(24.0, 0.002, &Default::default()).kerf_radius_m;
+    let spacing = carina_planner::pass_spacing_m(kerf, 1e-4).unwrap();
+    for w in x.windows(2) {
+        assert!(w[0] > w[1] && w[0] - w[1] <= spacing + 1e-9, "{x:?}");
+    }
+    let passes: usize = report.cycles.iter().map(|c| c.passes).sum();
+    assert_eq!(passes, x.len());
+    // The same frame every cycle: the predicted pass is exactly the one planned next.
     assert!(report.cycles[0].self_supervision_rmse_m.is_none());
     for c in &report.cycles[1..] {
         let rmse = c.self_supervision_rmse_m.unwrap();
@@ -374,8 +389,8 @@ fn three_cuts_end_to_end() {
         assert!(!c.self_supervision_flagged);
     }
     for c in &report.cycles {
-        // Left to right and back at 2 mm/s.
-        let expect_s = 2.0 * c.cut_length_m / 0.002;
+        // Along every pass and the steps between them at 2 mm/s.
+        let expect_s = c.cut_length_m / 0.002;
         assert!(
             (c.energized_s - expect_s).abs() < 0.05 * expect_s,
             "{} vs {expect_s}",
@@ -387,9 +402,9 @@ fn three_cuts_end_to_end() {
     }
     // Cautery: on for each cut, off around it, off at the end.
     let log = r.cautery.log.lock().unwrap().clone();
-    assert_eq!(log.iter().filter(|p| **p == 24.0).count(), 3, "{log:?}");
+    assert_eq!(log.iter().filter(|p| **p == 24.0).count(), n, "{log:?}");
     assert_eq!(r.cautery.power_w().unwrap(), 0.0);
-    assert!((r.gripper.retraction_m().unwrap() - 0.009).abs() < 1e-12);
+    assert!((r.gripper.retraction_m().unwrap() - 0.003 * n as f64).abs() < 1e-12);
     let q = r.arm.joint_state().unwrap().positions_rad;
     assert!(q.iter().zip(HOME).all(|(a, b)| (a - b).abs() < 1e-6));
 }

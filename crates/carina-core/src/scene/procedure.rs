@@ -97,6 +97,10 @@ pub struct PlannerConfig {
     pub robust_fit: bool,
     /// How far the gripper tensions the tumor after each cut (m); 0 = no tension.
     pub tension_per_cut_m: f64,
+    /// Highest ridge allowed between the kerf floors of neighbouring passes (m): it sets the
+    /// pass spacing `2·√(2·r_k·h − h²)`. The ridges are tumor the cut leaves above the goal, so
+    /// the default (0.1 mm) keeps them an order of magnitude under the paper's 1 mm clearance.
+    pub scallop_height_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -108,6 +112,7 @@ impl Default for PlannerConfig {
             surface_model: "poly55".into(),
             robust_fit: true,
             tension_per_cut_m: 0.003,
+            scallop_height_m: 1e-4,
         }
     }
 }
@@ -120,6 +125,14 @@ impl PlannerConfig {
         }
         // A path below the fitted surface cuts into the trachea wall (issue #13).
         non_negative(ctx, "planner.offset_m", self.offset_m)?;
+        positive(ctx, "planner.scallop_height_m", self.scallop_height_m)?;
+        if self.scallop_height_m > 0.002 {
+            return Err(CoreError::invalid(
+                ctx,
+                "planner.scallop_height_m",
+                "must be ≤ 2 mm",
+            ));
+        }
         if self.pitch_rad.abs() >= std::f64::consts::FRAC_PI_2 {
             return Err(CoreError::invalid(
                 ctx,

@@ -84,6 +84,11 @@ fn impossible_dimensions_name_the_field() {
         ("offset_m = 0.001", "offset_m = -0.001", "planner.offset_m"),
         (
             "offset_m = 0.001",
+            "offset_m = 0.001\nscallop_height_m = 0.0",
+            "planner.scallop_height_m",
+        ),
+        (
+            "offset_m = 0.001",
             "offset_m = 0.001\ntension_per_cut_m = -0.003",
             "planner.tension_per_cut_m",
         ),

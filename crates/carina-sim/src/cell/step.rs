@@ -200,10 +200,10 @@ impl SimCell {
             speed.max(carina_tissue::ablation::MIN_SPEED_M_PER_S),
             &self.cautery_cfg,
         )?;
+        // The cut front is where the cautery last acted on tissue (the tip itself runs in the
+        // air of its own kerf).
         if report.removed_total_mm3() > 0.0 || report.charred_mm3 > 0.0 {
             self.tissue_dirty_since.get_or_insert(self.step);
-        }
-        if immersed > 0.0 {
             self.last_energized_tip_in_trachea = Some(tip_t);
         }
         Ok(())
@@ -291,7 +291,8 @@ impl SimCell {
         let wft = self.tissue.world_from_trachea();
         let grip_w = self.world_from_gripper_base * Point3::new(-0.03, 0.0, -0.005);
         let grip_t = wft.inverse_transform_point(&grip_w);
-        let d = Vector3::new(grip_t.x - hinge.x, grip_t.y - hinge.y, 0.0);
+        // The stage pulls along the airway: the hinge line runs across it through the front.
+        let d = Vector3::new(grip_t.x - hinge.x, 0.0, 0.0);
         let lever = d.norm().max(MIN_PEEL_LEVER_M);
         let spec = RetractSpec {
             hinge_point_in_trachea: hinge,
@@ -332,9 +333,25 @@ fn touching(colliders: &ColliderSet, pair: &rapier3d::geometry::ContactPair) -> 
     let gap = CONTACT_GAP_M as f32;
     let boxes_meet =
         (0..3).all(|i| ba.mins[i] <= bb.maxs[i] + gap && bb.mins[i] <= ba.maxs[i] + gap);
-    boxes_meet
-        && rapier3d::parry::query::distance(a.position(), a.shape(), b.position(), b.shape())
-            .is_ok_and(|d| (d.distance as f64) <= CONTACT_GAP_M)
+    boxes_meet && distance_m(a, b).is_some_and(|d| d <= CONTACT_GAP_M)
+}
+
+/// The exact distance of two colliders (m), queried in millimetres: parry's GJK works to
+/// absolute tolerances meant for metre-sized shapes and at the metre scale reports a 0.8 mm
+/// needle 1 mm from a jaw as touching (parry3d 0.31, f32); scaled by 1000 it is exact. `None`
+/// when a shape cannot be scaled or the pair is unsupported.
+fn distance_m(a: &rapier3d::geometry::Collider, b: &rapier3d::geometry::Collider) -> Option<f64> {
+    const MM_PER_M: f32 = 1000.0;
+    let scale = rapier3d::math::Vector::splat(MM_PER_M);
+    let sa = a.shape().scale_dyn(scale, 16)?;
+    let sb = b.shape().scale_dyn(scale, 16)?;
+    let pose = |c: &rapier3d::geometry::Collider| {
+        let p = c.position();
+        rapier3d::math::Pose::from_parts(p.translation * MM_PER_M, p.rotation)
+    };
+    rapier3d::parry::query::distance(&pose(a), sa.as_ref(), &pose(b), sb.as_ref())
+        .ok()
+        .map(|d| f64::from(d.distance / MM_PER_M))
 }
 
 /// Clamps feed-forward velocities to the joint limits (the motor model does not enforce them).

@@ -13,7 +13,7 @@ use carina_core::scene::{Scene, SupervisorPolicy};
 use carina_hal::{Supervisor, TerminalSupervisor};
 use carina_planner::CellModel;
 use carina_sim::SimBackend;
-use carina_sim::cell::ArmId;
+use carina_sim::cell::{ArmId, CAUTERY_URDF, GRIPPER_URDF};
 use carina_tissue::{CutGoal, OutcomeSummary};
 use carina_workflow::{
     CaptureWriter, Devices, IouSummary, Observers, Perception, ProcedureConfig, Progress,
@@ -226,12 +226,25 @@ fn run_scene_inner(
     let camera = LabeledCamera::new(backend.camera.clone());
     let calib = backend.calibration();
     let arm = backend.with_cell(|c| c.kinematics(ArmId::Ur10e).clone());
+    // The cell's own geometry the planner checks the cut against: the tool, and the gripper
+    // where it was clamped (stage at 0: tension only moves the jaws away from the cut).
+    let tool_solids = carina_planner::tool_solids(&scene.resolve(Path::new(CAUTERY_URDF)))?;
+    let trachea_from_gripper =
+        scene.tissue.pose.to_pose().inverse() * backend.with_cell(|c| c.world_from_gripper_base());
+    let mut obstacles =
+        carina_planner::urdf_solids(&scene.resolve(Path::new(GRIPPER_URDF)), "gripper_base", &[])?;
+    for o in &mut obstacles {
+        o.pose = trachea_from_gripper * o.pose;
+    }
+
     let cell = CellModel {
         arm: &arm,
         world_from_base: calib.world_from_ur10e_base,
         // Where the operator placed the tissue: the scene's pose, not the simulator's state.
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
+        tool_solids: &tool_solids,
+        obstacles_in_trachea: &obstacles,
     };
     let mut cfg = ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
     // Where the jaws were clamped: a cell fact, like the tissue pose.
@@ -262,7 +275,14 @@ fn run_scene_inner(
         cuts: scene.planner.cuts,
     };
     let mut captures = CaptureWriter::new(&out, false);
-    let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea);
+    let kerf = carina_core::KerfModel::new(cfg.power_w, cfg.speed_m_per_s, &cfg.cautery);
+    let mut truth = TruthObserver::new(
+        &backend,
+        &camera,
+        goal,
+        cell.world_from_trachea,
+        kerf.kerf_radius_m,
+    );
     truth.quiet = opts.quiet;
     // The rerun recording, beside the other writers: failing to start or write it loses
     // nothing else and is reported like a lost capture.
@@ -310,7 +330,8 @@ fn run_scene_inner(
         .or(recording_error);
 
     say("[3/3] measuring the outcome ...".into());
-    let (outcome, sim_time_s, events) = backend.with_cell(|c| {
+    let planned_removal_pct = truth.planned_removal_pct();
+    let (mut outcome, sim_time_s, events) = backend.with_cell(|c| {
         (
             c.tissue().summary(&goal),
             c.time_s(),
@@ -320,6 +341,7 @@ fn run_scene_inner(
                 .collect::<Vec<_>>(),
         )
     });
+    outcome.planned_tumor_removal_pct = planned_removal_pct;
     let truths = truth.truths;
     // Every metric above was taken when the run ended; the final state is measured after it.
     let final_state = final_state(&backend.cautery, &backend.ur10e, &backend.clock)?;

@@ -5,12 +5,16 @@
 use super::truth::{LabeledCamera, heights_above_goal_m};
 use carina_core::{DetectionClass, LabeledBox};
 use carina_perception::{Segmentation, box_iou, mask_iou};
-use carina_planner::PlannedPath;
+use carina_planner::{KerfFloor, PlannedPath};
 use carina_sim::SimBackend;
 use carina_surface::FittedSurface;
 use carina_tissue::CutGoal;
 use carina_workflow::{CycleRecord, CycleTruth, Observer, Stage};
 use nalgebra::Point3;
+
+/// Cell of the planned kerf floor's height map (m): half the 0.25 mm voxel of the shipped
+/// scenes, finer than the voxels it is compared with.
+const FLOOR_CELL_M: f64 = 1.25e-4;
 
 /// Distance from `p` to the polyline `path` (m).
 pub fn distance_to_polyline(p: &Point3<f64>, path: &[Point3<f64>]) -> f64 {
@@ -32,6 +36,11 @@ pub struct TruthObserver<'a> {
     world_from_trachea: carina_core::Pose,
     /// The path being executed, in the world frame.
     path_in_world: Vec<Point3<f64>>,
+    /// The kerf radius the plan assumed (m).
+    kerf_radius_m: f64,
+    /// The path of the cycle under way, and those of the cycles done.
+    pending: Option<PlannedPath>,
+    executed: Vec<PlannedPath>,
     /// One entry per cycle seen.
     pub truths: Vec<CycleTruth>,
     /// Print nothing (the removal so far is printed after each cycle otherwise).
@@ -40,12 +49,14 @@ pub struct TruthObserver<'a> {
 
 impl<'a> TruthObserver<'a> {
     /// Scores runs on `backend`, whose labelled captures come from `camera`; `goal` is the cut
-    /// goal (true surface + offset) and `world_from_trachea` the frame the plan is in.
+    /// goal (true surface + offset), `world_from_trachea` the frame the plan is in and
+    /// `kerf_radius_m` the kerf the plan assumed.
     pub fn new(
         backend: &'a SimBackend,
         camera: &'a LabeledCamera,
         goal: CutGoal,
         world_from_trachea: carina_core::Pose,
+        kerf_radius_m: f64,
     ) -> Self {
         Self {
             backend,
@@ -53,6 +64,9 @@ impl<'a> TruthObserver<'a> {
             goal,
             world_from_trachea,
             path_in_world: Vec::new(),
+            kerf_radius_m,
+            pending: None,
+            executed: Vec::new(),
             truths: Vec::new(),
             quiet: false,
         }
@@ -64,6 +78,19 @@ impl<'a> TruthObserver<'a> {
             self.truths.resize(i + 1, CycleTruth::default());
         }
         &mut self.truths[i]
+    }
+
+    /// The ground-truth tumor above the planned kerf floor of every cut done (% of the tumor):
+    /// what the plans, executed exactly, remove. `None` before the first cut.
+    pub fn planned_removal_pct(&self) -> Option<f64> {
+        if self.executed.is_empty() {
+            return None;
+        }
+        let floor = KerfFloor::of_paths(&self.executed, self.kerf_radius_m, FLOOR_CELL_M);
+        Some(
+            self.backend
+                .with_cell(|c| c.tissue().tumor_above_pct(&|x, y| floor.z_at(x, y))),
+        )
     }
 
     fn max_path_error_m(&self) -> f64 {
@@ -120,6 +147,7 @@ impl Observer for TruthObserver<'_> {
         path: &PlannedPath,
         _next: Option<&PlannedPath>,
     ) {
+        self.pending = Some(path.clone());
         self.path_in_world = path
             .points_in_trachea
             .iter()
@@ -140,10 +168,14 @@ impl Observer for TruthObserver<'_> {
 
     fn cycle_done(&mut self, record: &CycleRecord) {
         let goal = self.goal;
-        let removed = self
-            .backend
-            .with_cell(|c| c.tissue().summary(&goal).tumor_volume_removed_pct);
-        self.truth(record.cycle).tumor_volume_removed_pct = Some(removed);
+        self.executed.extend(self.pending.take());
+        let planned = self.planned_removal_pct();
+        let s = self.backend.with_cell(|c| c.tissue().summary(&goal));
+        let removed = s.tumor_volume_removed_pct;
+        let t = self.truth(record.cycle);
+        t.tumor_volume_removed_pct = Some(removed);
+        t.planned_tumor_removal_pct = planned;
+        t.resectable_tumor_removed_pct = Some(s.resectable_tumor_removed_pct);
         if !self.quiet {
             eprintln!("      tumor removed so far {removed:.1} % (ground truth)");
         }

@@ -24,6 +24,10 @@ pub struct CycleTruth {
     pub tumor_box_iou: Option<f64>,
     /// Tumor volume removed after this cycle's cut (%).
     pub tumor_volume_removed_pct: Option<f64>,
+    /// Tumor above the planned kerf floor of the cuts so far (% of the tumor).
+    pub planned_tumor_removal_pct: Option<f64>,
+    /// Of the tumor above the goal surface, the share removed so far (%).
+    pub resectable_tumor_removed_pct: Option<f64>,
     /// Worst distance of the actual tip from the planned path while energized (mm).
     pub max_path_error_mm: Option<f64>,
     /// Worst signed height of the planned path above the true trachea surface + offset (mm;
@@ -171,7 +175,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     use std::fmt::Write;
     writeln!(
         f,
-        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm"
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm"
     )?;
     let rows = report
         .cycles
@@ -183,7 +187,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
         let t = truths.get(c.cycle as usize).cloned().unwrap_or_default();
         writeln!(
             f,
-            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{}",
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{}",
             c.cycle,
             done,
             c.cut_x_m * 1e3,
@@ -202,6 +206,8 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
             opt(t.trachea_box_iou, 4),
             opt(t.tumor_box_iou, 4),
             opt(t.tumor_volume_removed_pct, 2),
+            opt(t.planned_tumor_removal_pct, 2),
+            opt(t.resectable_tumor_removed_pct, 2),
             opt(t.max_path_error_mm, 4),
             opt(t.path_below_goal_mm, 4),
             opt(t.path_above_goal_mm, 4),
