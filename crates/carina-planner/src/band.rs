@@ -29,9 +29,10 @@ pub const JAW_CLEARANCE_M: f64 = 0.004;
 pub const SIDE_MARGIN_M: f64 = 0.002;
 /// Spacing of the samples along a pass (m).
 pub const PASS_STEP_M: f64 = 0.0005;
-/// Tolerance of the clearance rule (m): the tip is placed exactly, this absorbs rounding in
-/// the distance search.
-const CLEARANCE_TOL_M: f64 = 2e-6;
+/// Tolerance of the clearance rule (m): the tips are placed exactly; between two tips the
+/// straight chord the tool follows sags toward a concave wall by `s²/8R` (6 µm for tips
+/// 0.5 mm apart on a 5 mm radius), and the distance search rounds.
+const CLEARANCE_TOL_M: f64 = 1e-5;
 /// Cell of the fit-trust map (m).
 const TRUST_CELL_M: f64 = 0.001;
 /// Fewest fitted points in a cell for its bias to count.
@@ -41,17 +42,18 @@ const TRUST_MIN_POINTS: u32 = 5;
 /// which can only see the fit, would let the kerf closer to the true wall than the offset.
 pub const FIT_TRUST_SHARE: f64 = 0.25;
 
-/// Where the fitted surface may be trusted: the mean signed normal residual of the points it
-/// was fitted to, in cells [`TRUST_CELL_M`] wide. Noise averages out of the mean; what is
-/// left is the fit's own bias there. Cells without points (under the tumor, where the fit
+/// Where the fitted surface may be trusted: the median signed normal residual of the points it
+/// was fitted to, in cells [`TRUST_CELL_M`] wide. Noise and a minority of stray points (tumor
+/// pixels leaked into the trachea mask at the tumor's edge) leave the median alone; what it
+/// shows is the fit's own bias there. Cells without points (under the tumor, where the fit
 /// interpolates the hole) have no say.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitTrust {
     origin_m: [f64; 2],
     nx: usize,
     ny: usize,
-    sum_m: Vec<f64>,
-    count: Vec<u32>,
+    /// Per cell: its median normal residual (m), `NaN` with too few points.
+    median_m: Vec<f64>,
 }
 
 impl FitTrust {
@@ -65,18 +67,32 @@ impl FitTrust {
             origin_m: lo,
             nx,
             ny,
-            sum_m: vec![0.0; nx * ny],
-            count: vec![0; nx * ny],
+            median_m: Vec::new(),
         };
+        let mut cells: Vec<Vec<f64>> = vec![Vec::new(); nx * ny];
         for p in points.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
             if let Some(c) = t.cell(p.x, p.y) {
                 let g = surface.gradient(p.x, p.y);
                 let normal =
                     (p.z - surface.eval(p.x, p.y)) / (1.0 + g[0] * g[0] + g[1] * g[1]).sqrt();
-                t.sum_m[c] += normal;
-                t.count[c] += 1;
+                cells[c].push(normal);
             }
         }
+        t.median_m = cells
+            .into_iter()
+            .map(|mut v| {
+                if v.len() < TRUST_MIN_POINTS as usize {
+                    return f64::NAN;
+                }
+                v.sort_by(f64::total_cmp);
+                let m = v.len() / 2;
+                if v.len() % 2 == 1 {
+                    v[m]
+                } else {
+                    0.5 * (v[m - 1] + v[m])
+                }
+            })
+            .collect();
         t
     }
 
@@ -87,11 +103,11 @@ impl FitTrust {
             .then(|| j as usize * self.nx + i as usize)
     }
 
-    /// The fit's mean normal bias over `(x, y)` (m; positive: the points lie above the fit),
+    /// The fit's median normal bias over `(x, y)` (m; positive: the points lie above the fit),
     /// `None` where too few points say.
     pub fn bias_m(&self, x: f64, y: f64) -> Option<f64> {
-        let c = self.cell(x, y)?;
-        (self.count[c] >= TRUST_MIN_POINTS).then(|| self.sum_m[c] / f64::from(self.count[c]))
+        let b = *self.median_m.get(self.cell(x, y)?)?;
+        b.is_finite().then_some(b)
     }
 }
 
@@ -313,8 +329,8 @@ pub fn check_clearance(
 
 /// One pass at `x` across `[y0, y1]` (left to right), tips [`tip_over`] the surface at
 /// `offset + r_k`, clipped (walking out from the middle) to where the tip exists, stays at or
-/// below `z_top_m`, keeps the clearance at the tip and the fit is trusted (a bias toward the
-/// lumen under [`FIT_TRUST_SHARE`] of the offset, [`FitTrust`]). Errors when nothing is left:
+/// below `z_top_m`, keeps the clearance at the tip and, on walls steeper than 45°, the fit is
+/// trusted (a bias toward the lumen under [`FIT_TRUST_SHARE`] of the offset, [`FitTrust`]). Errors when nothing is left:
 /// [`PlannerError::NothingToCut`] when the tip over the middle would already be above the
 /// tumor's top.
 #[allow(clippy::too_many_arguments)]
@@ -344,12 +360,20 @@ pub fn plan_pass(
         ));
     }
     let clearance = offset_m + tool.kerf_radius_m;
+    // Bias is read as the fit's own error only on walls steeper than 45°, where a polynomial
+    // bends away from a half-pipe; on the floor, points above the fit are tissue lying on the
+    // wall (the sheet a cut leaves, a tumor edge leaked into the mask), not a wall the fit missed.
+    let steep = |y: f64| {
+        let g = surface.gradient(x, y);
+        g[0].hypot(g[1]) > 1.0
+    };
     let ok = |y: f64| {
         tip_over(surface, x, y, clearance).filter(|p| {
             p.z <= z_top_m
-                && trust
-                    .bias_m(x, y)
-                    .is_none_or(|b| b <= FIT_TRUST_SHARE * offset_m)
+                && (!steep(y)
+                    || trust
+                        .bias_m(x, y)
+                        .is_none_or(|b| b <= FIT_TRUST_SHARE * offset_m))
                 && surface_distance_m(surface, p) - tool.kerf_radius_m >= offset_m - CLEARANCE_TOL_M
         })
     };
@@ -429,6 +453,7 @@ pub fn plan_band(
     }
     let mut points: Vec<Point3<f64>> = Vec::new();
     let mut cut = Vec::new();
+    let mut refused = None;
     for &x in &xs {
         let pass = match plan_pass(
             surface,
@@ -440,8 +465,14 @@ pub fn plan_band(
             tool,
             index,
         ) {
-            // Passes over tumor that is all within the clearance are left out.
+            // Passes over tumor that is all within the clearance are left out, and so are those
+            // with no trusted surface under their middle (no pass is cut where the rule cannot
+            // be kept); a cut left with no pass at all is refused with the first reason.
             Err(PlannerError::NothingToCut { .. }) => continue,
+            Err(e @ PlannerError::NoSurface { .. }) => {
+                refused.get_or_insert(e);
+                continue;
+            }
             r => r?,
         };
         let mut p = pass.points_in_trachea;
@@ -452,7 +483,7 @@ pub fn plan_band(
         cut.push(x);
     }
     if cut.is_empty() {
-        return Err(PlannerError::NothingToCut { index, x_m: xs[0] });
+        return Err(refused.unwrap_or(PlannerError::NothingToCut { index, x_m: xs[0] }));
     }
     let xs = cut;
     let path = PlannedPath {
