@@ -17,18 +17,7 @@ fn root() -> PathBuf {
 
 /// The venv's python with `rerun` importable, or a failure saying how to get it (never a skip).
 fn venv_python() -> PathBuf {
-    let py = root().join(".venv/bin/python");
-    let ok = py.exists()
-        && Command::new(&py)
-            .args(["-c", "import rerun"])
-            .status()
-            .is_ok_and(|s| s.success());
-    assert!(
-        ok,
-        "{} with rerun-sdk is needed to read the recording back: run `make venv`",
-        py.display()
-    );
-    py
+    carina_core::fixtures::venv_python_with("rerun").unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A truth-perception sim trial of model_1 (no ONNX Runtime needed) into `out`.

@@ -23,3 +23,23 @@ pub fn urdf_path(file: &str) -> PathBuf {
 pub fn scene_path(name: &str) -> PathBuf {
     workspace_root().join("scenes").join(format!("{name}.toml"))
 }
+
+/// The project venv's python (`make venv`) when it can import `module`, else an error saying
+/// how to get it: the tests that read results back with Python tools fail with it, never skip.
+pub fn venv_python_with(module: &str) -> Result<PathBuf, String> {
+    let py = workspace_root().join(".venv/bin/python");
+    let ok = py.exists()
+        && std::process::Command::new(&py)
+            .args(["-c", &format!("import {module}")])
+            .status()
+            .is_ok_and(|s| s.success());
+    if ok {
+        Ok(py)
+    } else {
+        Err(format!(
+            "{} with `{module}` importable is needed: run `make venv` (it installs \
+             requirements-dev.txt)",
+            py.display()
+        ))
+    }
+}

@@ -36,7 +36,7 @@ const CLEARANCE_TOL_M: f64 = 1e-5;
 /// Cell of the fit-trust map (m).
 const TRUST_CELL_M: f64 = 0.001;
 /// Fewest fitted points in a cell for its bias to count.
-const TRUST_MIN_POINTS: u32 = 5;
+const TRUST_MIN_POINTS: usize = 5;
 /// Share of the offset a local fit bias may take before the pass stops there: a polynomial
 /// bends away from a half-pipe's walls as they steepen toward the rims, and there the rule,
 /// which can only see the fit, would let the kerf closer to the true wall than the offset.
@@ -81,7 +81,7 @@ impl FitTrust {
         t.median_m = cells
             .into_iter()
             .map(|mut v| {
-                if v.len() < TRUST_MIN_POINTS as usize {
+                if v.len() < TRUST_MIN_POINTS {
                     return f64::NAN;
                 }
                 v.sort_by(f64::total_cmp);
@@ -167,11 +167,10 @@ pub struct CutSchedule {
 
 /// The passes of this cycle. `front_x_m` is the last pass already cut (`None` before the
 /// first cut, when the first pass goes to `first_x_m`, or [`JAW_CLEARANCE_M`] inside the
-/// tumor's +x end when the cell does not know where the jaws are); the
-/// passes go on `spacing_m` apart toward the tumor's −x end, the last one [`SIDE_MARGIN_M`]
-/// past it, and this
-/// cycle takes its share `⌈left / cycles_left⌉` of the passes left, so the budget ends with
-/// the tumor cut through. `Ok(None)` when no tumor is left beyond the front.
+/// tumor's +x end when the cell does not know where the jaws are); the passes go on
+/// `spacing_m` apart toward the tumor's −x end, the last one [`SIDE_MARGIN_M`] past it, and
+/// this cycle takes its share `⌈left / cycles_left⌉` of the passes left, so the budget ends
+/// with the tumor cut through. `Ok(None)` when no tumor is left beyond the front.
 ///
 /// Errors: a non-finite extent, a spacing ≤ 0, `cycles_left == 0`, or (before any cut) a
 /// tumor no longer than the jaw clearance.
@@ -228,7 +227,7 @@ pub fn cycle_schedule(
             (f - spacing_m).max(end)
         }
     };
-    // Every pass left: start, start − s, …, and the last one on the −x end.
+    // Every pass left: start, start − s, …, and the last one on the far end's margin.
     let mut left = Vec::new();
     let mut x = start;
     while x > end + 0.5 * spacing_m {
@@ -263,8 +262,8 @@ pub fn tip_over(surface: &FittedSurface, x: f64, y: f64, clearance_m: f64) -> Op
 /// Shortest distance (m) from `p` to the surface `z = P(x, y)`, searched over the surface
 /// within a window around `p` (coarse to fine); negative when `p` lies below the surface.
 pub fn surface_distance_m(surface: &FittedSurface, p: &Point3<f64>) -> f64 {
-    let below = p.z < surface.eval(p.x, p.y);
-    let vertical = (p.z - surface.eval(p.x, p.y)).abs();
+    let dz = p.z - surface.eval(p.x, p.y);
+    let (below, vertical) = (dz < 0.0, dz.abs());
     let mut half = vertical.min(0.006) + 5e-4;
     let (mut cx, mut cy) = (p.x, p.y);
     let mut best = f64::INFINITY;
@@ -330,9 +329,9 @@ pub fn check_clearance(
 /// One pass at `x` across `[y0, y1]` (left to right), tips [`tip_over`] the surface at
 /// `offset + r_k`, clipped (walking out from the middle) to where the tip exists, stays at or
 /// below `z_top_m`, keeps the clearance at the tip and, on walls steeper than 45°, the fit is
-/// trusted (a bias toward the lumen under [`FIT_TRUST_SHARE`] of the offset, [`FitTrust`]). Errors when nothing is left:
-/// [`PlannerError::NothingToCut`] when the tip over the middle would already be above the
-/// tumor's top.
+/// trusted (a bias toward the lumen under [`FIT_TRUST_SHARE`] of the offset, [`FitTrust`]).
+/// Errors when nothing is left: [`PlannerError::NothingToCut`] when the tip over the middle
+/// would already be above the tumor's top.
 #[allow(clippy::too_many_arguments)]
 pub fn plan_pass(
     surface: &FittedSurface,
@@ -424,8 +423,8 @@ pub fn plan_pass(
 
 /// The cycle's cut: every pass of `schedule` inside the surface's x domain that has tumor
 /// above its kerf floor ([`plan_pass`]; [`PlannerError::NothingToCut`] when none has), the
-/// first left to right, the next right to left and so on, joined end to end (the tool steps to the next pass at the
-/// side, still cutting), checked whole with [`check_clearance`].
+/// first left to right, the next right to left and so on, joined end to end (the tool steps
+/// to the next pass at the side, still cutting), checked whole with [`check_clearance`].
 pub fn plan_band(
     surface: &FittedSurface,
     trust: &FitTrust,

@@ -208,11 +208,17 @@ mod tests {
         CauteryConfig::default()
     }
 
+    /// The kerf radius at the cautery's power and speed (0.946 mm).
+    fn kerf_radius_m() -> f64 {
+        let c = cautery();
+        KerfModel::new(c.power_w, c.speed_m_per_s, &c).kerf_radius_m
+    }
+
     /// Passes across the airway (y from 0 to 10 mm) at each x, the tip `offset + r_k` above
     /// the wall top, left to right then back; returns the last tip.
     fn cut(m: &mut TissueModel, xs: &[f64]) -> Point3<f64> {
         let c = cautery();
-        let r_k = KerfModel::new(c.power_w, c.speed_m_per_s, &c).kerf_radius_m;
+        let r_k = kerf_radius_m();
         let pitch = 28.3_f64.to_radians();
         let back = Vector3::new(-pitch.sin(), 0.0, pitch.cos());
         let z = WALL_TOP_M + OFFSET_M + r_k;
@@ -258,8 +264,7 @@ mod tests {
 
     /// The planner's spacing for a 0.1 mm ridge: s = 2·√(2·r_k·h − h²).
     fn spacing() -> f64 {
-        let c = cautery();
-        let r = KerfModel::new(c.power_w, c.speed_m_per_s, &c).kerf_radius_m;
+        let r = kerf_radius_m();
         let h = 1e-4;
         2.0 * (2.0 * r * h - h * h).sqrt()
     }

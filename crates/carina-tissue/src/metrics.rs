@@ -126,9 +126,9 @@ impl TissueModel {
             return applied.summary_with_surface(offset_m, goal);
         }
         let vv = self.grid.voxel_volume_mm3();
-        let flap_detached = self.flap_detached();
         // Volumes by pre-procedure label: vaporized, detached, remaining.
         let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
+        let flap_detached = self.flap_detached_given(&anchored);
         let (mut vap, mut det, mut rem) = ([0u64; 5], [0u64; 5], [0u64; 5]);
         let [nx, ny, _] = self.grid.dims();
         let foff = self

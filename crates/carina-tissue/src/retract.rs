@@ -170,6 +170,16 @@ impl TissueModel {
     /// True when a flap exists and none of its tissue voxels is held ([`Bonds::holds`], as a
     /// face neighbour in the pre-procedure lattice) by anchored tissue of the main grid.
     pub fn flap_detached(&self) -> bool {
+        if self.flap.is_none() {
+            return false;
+        }
+        self.flap_detached_given(&anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| {
+            true
+        }))
+    }
+
+    /// [`TissueModel::flap_detached`] with the main grid's anchored mask already computed.
+    pub(crate) fn flap_detached_given(&self, anchored: &[bool]) -> bool {
         let Some(f) = &self.flap else {
             return false;
         };
@@ -177,7 +187,6 @@ impl TissueModel {
         let bonds = Bonds::of(&self.grid, &self.kerf_bottom);
         // Only tissue that is itself held in place can hold the flap: a free piece it touches
         // comes away with it.
-        let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
         let [fx, fy, fz] = f.grid.dims();
         for k in 0..fz {
             for j in 0..fy {

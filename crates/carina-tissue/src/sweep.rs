@@ -136,11 +136,10 @@ fn row_interval(slabs: &[Slab], y: f64, z: f64) -> Option<(f64, f64)> {
     (x0 <= x1).then_some((x0, x1))
 }
 
-/// Vaporizes tissue within `kerf_r` of the sweep and chars tissue within `char_r`; returns
-/// (removed voxels by origin material, newly charred voxels).
 /// Rasterizes `sweep` into `grid`: tissue within `kerf_r` vaporizes, tissue within `char_r`
-/// chars. With `kerf_bottom` (one entry per grid column, `i + nx·j`), also lowers each
-/// column's record of the lowest voxel the kerf reached, air included.
+/// chars; returns (removed voxels by origin material, newly charred voxels). With
+/// `kerf_bottom` (one entry per grid column, `i + nx·j`), also lowers each column's record of
+/// the lowest voxel the kerf reached, air included.
 pub(crate) fn sweep_grid(
     grid: &mut VoxelGrid,
     sweep: &Sweep,

@@ -14,19 +14,7 @@ fn repo_root() -> PathBuf {
 
 /// The venv's python with `rerun` importable, or a failure saying how to get it.
 fn venv_python() -> PathBuf {
-    let py = repo_root().join(".venv/bin/python");
-    let ok = py.exists()
-        && Command::new(&py)
-            .args(["-c", "import rerun"])
-            .status()
-            .is_ok_and(|s| s.success());
-    assert!(
-        ok,
-        "{} with rerun-sdk is needed to read the recording back: run `make venv` \
-         (it installs requirements-dev.txt, rerun-sdk included)",
-        py.display()
-    );
-    py
+    carina_core::fixtures::venv_python_with("rerun").unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

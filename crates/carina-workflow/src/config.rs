@@ -1,6 +1,7 @@
 //! The procedure's parameters, as the workflow believes them.
 
 use crate::{Result, WorkflowError};
+use carina_core::KerfModel;
 use carina_core::scene::{CauteryConfig, PlannerConfig, SupervisorConfig};
 use std::time::Duration;
 
@@ -79,6 +80,12 @@ impl ProcedureConfig {
             jaw_half_length_m: 0.003,
             motion_margin: Duration::from_secs(5),
         }
+    }
+
+    /// The kerf the planner keeps clear of the wall: the cautery's at the cut's power and
+    /// speed.
+    pub fn kerf(&self) -> KerfModel {
+        KerfModel::new(self.power_w, self.speed_m_per_s, &self.cautery)
     }
 
     /// Checks the ranges the procedure relies on.

@@ -8,7 +8,7 @@ use crate::observer::Observer;
 use crate::record::{CycleRecord, Report};
 use crate::state::{Ended, Stage};
 use crate::{Result, WorkflowError};
-use carina_core::{DetectionClass, KerfModel, LabeledBox, Pose};
+use carina_core::{DetectionClass, LabeledBox, Pose};
 use carina_hal::sequence::run_motion_until;
 use carina_hal::{
     Arm, Cautery, Clock, CutReview, Decision, Gripper, HalError, Interrupt, RgbdCamera,
@@ -72,7 +72,6 @@ struct Failure {
 struct Carry {
     /// Every pass cut so far, in order (m along the airway).
     passes_x_m: Vec<f64>,
-    tumor_length_m: Option<f64>,
     /// The tumor's extent in the first snapshot.
     first_extent: Option<carina_planner::TumorExtent>,
     /// The next cycle's first pass as predicted in this cycle, with the y range and top it
@@ -196,7 +195,7 @@ pub fn run(
         unfinished,
         ended,
         schedule_x_m: run.carry.passes_x_m.clone(),
-        tumor_length_m: run.carry.tumor_length_m,
+        tumor_length_m: run.carry.first_extent.map(|e| e.length_m()),
     })
 }
 
@@ -424,9 +423,8 @@ impl Run<'_, '_> {
 
     /// The electrode as the planner sees it: the kerf at the planned power and speed.
     fn tool(&self) -> CutTool {
-        let kerf = KerfModel::new(self.cfg.power_w, self.cfg.speed_m_per_s, &self.cfg.cautery);
         CutTool {
-            kerf_radius_m: kerf.kerf_radius_m,
+            kerf_radius_m: self.cfg.kerf().kerf_radius_m,
             active_length_m: self.cfg.cautery.active_length_m,
             pitch_rad: self.cfg.planner.pitch_rad,
         }
@@ -457,7 +455,6 @@ impl Run<'_, '_> {
         let extent = match self.carry.first_extent {
             None => {
                 let mut extent = carina_planner::tumor_extent(&tumor)?;
-                self.carry.tumor_length_m = Some(extent.length_m());
                 self.carry.first_extent = Some(extent);
                 // The segmented tumor bleeds past its true end, where the jaws sit.
                 extent.x_max_m -= self.cfg.gripper_margin_m;

@@ -374,8 +374,8 @@ fn three_cuts_end_to_end() {
     assert!((l - 0.016).abs() < 0.0015, "tumor length {l}");
     let x = &report.schedule_x_m;
     assert!(x.len() > 3 * n, "{x:?}");
-    let kerf = carina_core::KerfModel::new(24.0, 0.002, &Default::default()).kerf_radius_m;
-    let spacing = carina_planner::pass_spacing_m(kerf, 1e-4).unwrap();
+    let kerf = r.cfg.kerf().kerf_radius_m;
+    let spacing = carina_planner::pass_spacing_m(kerf, r.cfg.planner.scallop_height_m).unwrap();
     for w in x.windows(2) {
         assert!(w[0] > w[1] && w[0] - w[1] <= spacing + 1e-9, "{x:?}");
     }

@@ -275,13 +275,12 @@ fn run_scene_inner(
         cuts: scene.planner.cuts,
     };
     let mut captures = CaptureWriter::new(&out, false);
-    let kerf = carina_core::KerfModel::new(cfg.power_w, cfg.speed_m_per_s, &cfg.cautery);
     let mut truth = TruthObserver::new(
         &backend,
         &camera,
         goal,
         cell.world_from_trachea,
-        kerf.kerf_radius_m,
+        cfg.kerf().kerf_radius_m,
     );
     truth.quiet = opts.quiet;
     // The rerun recording, beside the other writers: failing to start or write it loses
