@@ -39,12 +39,12 @@ fn scripted_is_the_workflow_on_ground_truth_perception() {
     assert_eq!(a["workflow"]["cuts"], 1);
     let o = &a["outcome"];
     // One cycle owns every pass: the cut goes the tumor's whole length and removes what its
-    // plan promised (the tumor above the planned kerf floor), within a few points.
+    // plan, replayed exactly on the true tissue, removes, within the 5 points.
     let removed = o["tumor_only_removed_pct"].as_f64().unwrap();
     let planned = o["planned_tumor_removal_pct"].as_f64().unwrap();
     assert!(planned > 50.0, "{o}");
     assert!(
-        (removed - planned).abs() < 8.0,
+        (removed - planned).abs() < 5.0,
         "one cycle removes what it planned: {removed} % vs {planned} %"
     );
     assert_eq!(o["perforated"], false, "{o}");

@@ -52,7 +52,7 @@ fn two_cycles_of_the_workflow_resect_safely_and_deterministically() {
     let removed = o["tumor_only_removed_pct"].as_f64().unwrap();
     let planned = o["planned_tumor_removal_pct"].as_f64().unwrap();
     assert!(
-        removed > 30.0 && (removed - planned).abs() < 10.0,
+        removed > 30.0 && (removed - planned).abs() < 5.0,
         "two cycles remove what they planned: {removed} % vs {planned} %"
     );
     assert_eq!(o["perforated"], false, "{o}");

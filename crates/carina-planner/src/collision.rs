@@ -40,14 +40,14 @@ impl std::fmt::Debug for Solid {
 /// The unit of every parry query (1 mm in metres): parry's GJK works to absolute tolerances
 /// meant for metre-sized shapes, and at the metre scale it reports millimetre shapes 5 mm
 /// apart as touching (measured with parry3d 0.31, f32); in millimetres it is exact.
-const UNIT_M: f64 = 1e-3;
+pub(crate) const UNIT_M: f64 = 1e-3;
 
 /// A length in query units.
 fn q(len_m: f64) -> f32 {
     (len_m / UNIT_M) as f32
 }
 
-fn to_parry(p: &Pose) -> PPose {
+pub(crate) fn to_parry(p: &Pose) -> PPose {
     let r = p.rotation.quaternion();
     let t = p.translation.vector;
     PPose::from_parts(
@@ -83,46 +83,57 @@ pub fn urdf_solids(path: &Path, root_link: &str, joints: &[(&str, f64)]) -> Resu
                 .collect();
             chain.fk(&q)
         };
-        for (k, c) in link.collision.iter().enumerate() {
-            let o = &c.origin;
-            let link_from_geom = pose_from_xyz_rpy(*o.xyz, *o.rpy);
-            let name = format!("{}[{k}]", link.name);
-            let (shape, geom_from_shape) = match &c.geometry {
-                urdf_rs::Geometry::Box { size } => (
-                    SharedShape::new(Cuboid::new(Vec3::new(
-                        q(size[0] / 2.0),
-                        q(size[1] / 2.0),
-                        q(size[2] / 2.0),
-                    ))),
-                    Pose::identity(),
-                ),
-                urdf_rs::Geometry::Cylinder { radius, length } => {
-                    // As a capsule along z (the cylinder plus its radius at the ends: a little
-                    // conservative, and robust in parry's distance query at millimetre sizes).
-                    let h = q(length / 2.0);
-                    let capsule =
-                        Capsule::new(Vec3::new(0.0, 0.0, -h), Vec3::new(0.0, 0.0, h), q(*radius));
-                    (SharedShape::new(capsule), Pose::identity())
-                }
-                urdf_rs::Geometry::Sphere { radius } => {
-                    (SharedShape::new(Ball::new(q(*radius))), Pose::identity())
-                }
-                other => {
-                    return Err(PlannerError::invalid(
-                        "urdf_solids",
-                        format!("{}: {name}", path.display()),
-                        format!(
-                            "collision geometry {other:?} is not supported (box, cylinder, sphere)"
-                        ),
-                    ));
-                }
-            };
-            out.push(Solid {
-                name,
-                pose: root_from_link * link_from_geom * geom_from_shape,
-                shape,
-            });
+        for mut solid in link_solids(link, path)? {
+            solid.pose = root_from_link * solid.pose;
+            out.push(solid);
         }
+    }
+    Ok(out)
+}
+
+/// The `<collision>` solids of one URDF link, posed in the link's frame (`path` names the
+/// file in errors).
+pub(crate) fn link_solids(link: &urdf_rs::Link, path: &Path) -> Result<Vec<Solid>> {
+    let mut out = Vec::new();
+    for (k, c) in link.collision.iter().enumerate() {
+        let o = &c.origin;
+        let link_from_geom = pose_from_xyz_rpy(*o.xyz, *o.rpy);
+        let name = format!("{}[{k}]", link.name);
+        let (shape, geom_from_shape) = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => (
+                SharedShape::new(Cuboid::new(Vec3::new(
+                    q(size[0] / 2.0),
+                    q(size[1] / 2.0),
+                    q(size[2] / 2.0),
+                ))),
+                Pose::identity(),
+            ),
+            urdf_rs::Geometry::Cylinder { radius, length } => {
+                // As a capsule along z (the cylinder plus its radius at the ends: a little
+                // conservative, and robust in parry's distance query at millimetre sizes).
+                let h = q(length / 2.0);
+                let capsule =
+                    Capsule::new(Vec3::new(0.0, 0.0, -h), Vec3::new(0.0, 0.0, h), q(*radius));
+                (SharedShape::new(capsule), Pose::identity())
+            }
+            urdf_rs::Geometry::Sphere { radius } => {
+                (SharedShape::new(Ball::new(q(*radius))), Pose::identity())
+            }
+            other => {
+                return Err(PlannerError::invalid(
+                    "urdf_solids",
+                    format!("{}: {name}", path.display()),
+                    format!(
+                        "collision geometry {other:?} is not supported (box, cylinder, sphere)"
+                    ),
+                ));
+            }
+        };
+        out.push(Solid {
+            name,
+            pose: link_from_geom * geom_from_shape,
+            shape,
+        });
     }
     Ok(out)
 }

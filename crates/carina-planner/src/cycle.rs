@@ -37,6 +37,12 @@ pub struct CellModel<'a> {
     /// The cell geometry a cut must clear (the gripper's jaws and carriage), in the trachea
     /// frame ([`crate::urdf_solids`]); empty when the cell does not know it.
     pub obstacles_in_trachea: &'a [crate::Solid],
+    /// The UR10e's own solids for checking its transits ([`crate::ArmSolids`]); `None` leaves
+    /// transits unchecked.
+    pub arm_solids: Option<&'a crate::ArmSolids>,
+    /// What stands in the cell while the UR10e moves (the UR5 and its camera), in the UR10e's
+    /// base frame as the workflow believes it; empty when the cell does not know it.
+    pub standing_in_base: &'a [crate::Solid],
 }
 
 impl CellModel<'_> {
@@ -115,12 +121,14 @@ pub fn plan_cycle(
         .arm
         .ik_nearest(&above_start, &cell.home_q_rad)
         .map_err(ctx("approach point unreachable"))?;
-    let mut reach_in = joint_trajectory(
-        &[cell.home_q_rad.to_vec(), q_above.to_vec()],
+    let mut reach_in = transit(
+        cell,
+        path.index,
+        "reach-in",
+        &cell.home_q_rad,
+        &q_above,
         limits,
-        TRANSIT_DT_S,
-    )
-    .map_err(ctx("reach-in"))?;
+    )?;
     let approach = CartesianLineSpec {
         speed_m_per_s: APPROACH_SPEED_M_PER_S,
         ..CartesianLineSpec::default()
@@ -160,16 +168,100 @@ pub fn plan_cycle(
         .cartesian_line(&end, &above_end, &q, &approach)
         .map_err(ctx("leaving the tissue"))?;
     let q_up = last_q(&retract, "retract")?;
-    let home = joint_trajectory(
-        &[q_up.to_vec(), cell.home_q_rad.to_vec()],
+    let home = transit(
+        cell,
+        path.index,
+        "return home",
+        &q_up,
+        &cell.home_q_rad,
         limits,
-        TRANSIT_DT_S,
-    )
-    .map_err(ctx("return home"))?;
+    )?;
     retract.append(&home, CHAIN_TOL_RAD)?;
     Ok(CycleTrajectories {
         reach_in,
         cut,
         retract,
+    })
+}
+
+/// Joint groups a transit may move one after another: the base pan, the shoulder and elbow,
+/// the wrist.
+const JOINT_GROUPS: [&[usize]; 3] = [&[0], &[1, 2], &[3, 4, 5]];
+
+/// A joint-space transit from `from` to `to` that keeps [`crate::TRANSIT_CLEARANCE_M`] from the
+/// standing cell: straight in joint space if that clears, else the first of the routes that
+/// move the [`JOINT_GROUPS`] one after another (every order) that clears; refused with the
+/// closest approach when none does.
+fn transit(
+    cell: &CellModel<'_>,
+    index: usize,
+    stage: &str,
+    from: &[f64; 6],
+    to: &[f64; 6],
+    limits: &carina_core::JointLimits,
+) -> Result<Trajectory> {
+    let ctx = |e: KinematicsError| PlannerError::motion(format!("{stage} (cut {index})"), e);
+    let mut routes = vec![vec![from.to_vec(), to.to_vec()]];
+    for order in [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ] {
+        let mut q = *from;
+        let mut route = vec![q.to_vec()];
+        for g in order {
+            for &j in JOINT_GROUPS[g] {
+                q[j] = to[j];
+            }
+            if route.last().is_none_or(|l| l.as_slice() != q.as_slice()) {
+                route.push(q.to_vec());
+            }
+        }
+        if !routes.contains(&route) {
+            routes.push(route);
+        }
+    }
+    let Some(solids) = cell
+        .arm_solids
+        .filter(|_| !cell.standing_in_base.is_empty())
+    else {
+        return joint_trajectory(&routes[0], limits, TRANSIT_DT_S).map_err(ctx);
+    };
+    let mut closest: Option<crate::ArmCollision> = None;
+    for route in &routes {
+        let traj = joint_trajectory(route, limits, TRANSIT_DT_S).map_err(ctx)?;
+        match crate::first_arm_collision(
+            solids,
+            cell.arm,
+            &traj,
+            cell.standing_in_base,
+            crate::TRANSIT_CLEARANCE_M,
+        )? {
+            None => return Ok(traj),
+            Some(c) => {
+                if closest.as_ref().is_none_or(|b| c.distance_m > b.distance_m) {
+                    closest = Some(c);
+                }
+            }
+        }
+    }
+    let Some(c) = closest else {
+        return Err(PlannerError::invalid(
+            "transit",
+            stage,
+            "no route was tried",
+        ));
+    };
+    Err(PlannerError::TransitCollision {
+        index,
+        stage: stage.to_string(),
+        link: c.link,
+        obstacle: c.obstacle,
+        time_s: c.time_s,
+        distance_m: c.distance_m,
+        margin_m: crate::TRANSIT_CLEARANCE_M,
     })
 }

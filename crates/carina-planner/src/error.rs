@@ -67,6 +67,29 @@ pub enum PlannerError {
         /// The margin the plan keeps (m).
         margin_m: f64,
     },
+    /// Every transit tried between home and the cut would bring the arm too close to the
+    /// standing geometry (the camera arm).
+    #[error(
+        "cut {index}: {stage}: no transit clears the standing cell; the route that got furthest first brings {link} within {distance_mm:.1} mm of {obstacle} at t = {time_s:.2} s (keeps {margin_mm:.0} mm)",
+        distance_mm = distance_m * 1e3,
+        margin_mm = margin_m * 1e3
+    )]
+    TransitCollision {
+        /// Cycle (cut) index.
+        index: usize,
+        /// Which transit (reach-in or return home).
+        stage: String,
+        /// The arm's solid.
+        link: String,
+        /// The obstacle.
+        obstacle: String,
+        /// Time into the transit (s).
+        time_s: f64,
+        /// Their separation (m).
+        distance_m: f64,
+        /// The separation a transit keeps (m).
+        margin_m: f64,
+    },
     /// The tumor left is no higher than the kerf floor: the cut would remove nothing.
     #[error("cut {index} at x = {x_mm:.1} mm: no tumor above the kerf floor", x_mm = x_m * 1e3)]
     NothingToCut {

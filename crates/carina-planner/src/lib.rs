@@ -54,9 +54,9 @@ mod cycle;
 mod error;
 mod extent;
 mod fit;
-mod floor;
 mod lumen;
 mod path;
+mod reach;
 mod tool;
 
 pub use band::{
@@ -75,7 +75,10 @@ pub use extent::{
     tumor_extent,
 };
 pub use fit::{fit_trachea, surface_domain};
-pub use floor::KerfFloor;
 pub use lumen::{LUMEN_STRIP_M, lumen_points};
 pub use path::{PlannedPath, path_rmse_m, to_cut_path};
+pub use reach::{
+    ArmCollision, ArmSolids, CHECK_STEP_RAD, TRANSIT_CLEARANCE_M, first_arm_collision,
+    standing_arm_solids,
+};
 pub use tool::{MIN_TOOL_POINTS, estimate_pitch_rad, trachea_from_tool_rotation};

@@ -73,6 +73,8 @@ fn cut_follows_the_path_at_speed_from_home_to_home() {
         home_q_rad: scene.robots.ur10e.home_q_rad,
         tool_solids: &[],
         obstacles_in_trachea: &[],
+        arm_solids: None,
+        standing_in_base: &[],
     };
     let pitch = scene.planner.pitch_rad;
     let c = plan_cycle(&cell, &path, pitch, SPEED).unwrap();
@@ -152,6 +154,8 @@ fn an_unreachable_path_is_an_error_not_a_panic() {
         home_q_rad: scene.robots.ur10e.home_q_rad,
         tool_solids: &[],
         obstacles_in_trachea: &[],
+        arm_solids: None,
+        standing_in_base: &[],
     };
     for p in &mut path.points_in_trachea {
         *p += Vector3::new(3.0, 0.0, 0.0);
@@ -160,4 +164,115 @@ fn an_unreachable_path_is_an_error_not_a_panic() {
     assert!(e.to_string().contains("unreachable"), "{e}");
     path.points_in_trachea.truncate(1);
     assert!(plan_cycle(&cell, &path, scene.planner.pitch_rad, SPEED).is_err());
+}
+
+/// The model_1 cell's transits checked against the UR5 and its camera where they stand.
+fn standing_ur5(scene: &Scene) -> Vec<carina_planner::Solid> {
+    let root = repo_root();
+    let ur5_urdf = root.join("urdf/ur5.urdf");
+    let mount = root.join("urdf/camera_mount.urdf");
+    let ur5 = ArmModel::ur5_from_urdf(&ur5_urdf, Some(&mount)).unwrap();
+    let ur10e_from_ur5 =
+        scene.robots.ur10e.base.to_pose().inverse() * scene.robots.ur5.base.to_pose();
+    carina_planner::standing_arm_solids(
+        "ur5",
+        &ur5,
+        &ur5_urdf,
+        Some(&mount),
+        &scene.robots.ur5.home_q_rad,
+        &ur10e_from_ur5,
+    )
+    .unwrap()
+}
+
+fn ball_at(name: &str, p: Point3<f64>, radius_m: f64) -> carina_planner::Solid {
+    carina_planner::Solid {
+        name: name.into(),
+        pose: carina_core::Pose::translation(p.x, p.y, p.z),
+        // Shapes are in millimetres (the planner's parry unit).
+        shape: parry3d::shape::SharedShape::ball((radius_m * 1e3) as f32),
+    }
+}
+
+#[test]
+fn transits_clear_the_standing_camera_arm_or_go_around_it() {
+    let (scene, arm, path) = cell_and_path();
+    let root = repo_root();
+    let tool = carina_planner::tool_solids(&root.join("urdf/cautery_tool.urdf")).unwrap();
+    let solids =
+        carina_planner::ArmSolids::load(&root.join("urdf/ur10e.urdf"), &arm, &tool).unwrap();
+    let mut standing = standing_ur5(&scene);
+    let pitch = scene.planner.pitch_rad;
+    let cell = |standing: &[carina_planner::Solid]| {
+        let c = CellModel {
+            arm: &arm,
+            world_from_base: scene.robots.ur10e.base.to_pose(),
+            world_from_trachea: scene.tissue.pose.to_pose(),
+            home_q_rad: scene.robots.ur10e.home_q_rad,
+            tool_solids: &[],
+            obstacles_in_trachea: &[],
+            arm_solids: Some(&solids),
+            standing_in_base: standing,
+        };
+        plan_cycle(&c, &path, pitch, SPEED)
+    };
+    let clear = |t: &Trajectory, standing: &[carina_planner::Solid]| {
+        carina_planner::first_arm_collision(
+            &solids,
+            &arm,
+            t,
+            standing,
+            carina_planner::TRANSIT_CLEARANCE_M,
+        )
+        .unwrap()
+    };
+
+    // The shipped cell: the straight reach-in clears the camera arm.
+    let straight = cell(&standing).unwrap();
+    assert_eq!(clear(&straight.reach_in, &standing), None);
+    assert_eq!(clear(&straight.retract, &standing), None);
+
+    // A 1 cm ball where the forearm's end passes along the straight reach-in: that route is
+    // refused by the check, and for some such place the plan goes around it on a route that
+    // clears (the others it refuses, naming the ball).
+    let pts = &straight.reach_in.points;
+    // The joint-space part ends where the joints first come to rest.
+    let rest = (1..pts.len())
+        .find(|&k| pts[k].velocities_rad_per_s.iter().all(|v| v.abs() < 1e-9))
+        .unwrap();
+    let names = arm.chain().link_names();
+    let w1 = names.iter().position(|n| *n == "wrist_1_link").unwrap();
+    let mut went_around = 0;
+    for k in (1..8).map(|i| i * rest / 8) {
+        let wrist =
+            arm.chain().link_poses(&q6(&straight.reach_in, k)).unwrap()[w1] * Point3::origin();
+        let mut with_ball = standing.clone();
+        with_ball.push(ball_at("ball", wrist, 0.005));
+        let hit = clear(&straight.reach_in, &with_ball).expect("the ball is in the way");
+        assert_eq!(hit.obstacle, "ball");
+        match cell(&with_ball) {
+            Ok(c) => {
+                assert_eq!(clear(&c.reach_in, &with_ball), None);
+                assert_eq!(clear(&c.retract, &with_ball), None);
+                assert_ne!(c.reach_in.points.len(), straight.reach_in.points.len());
+                went_around += 1;
+            }
+            Err(e) => {
+                let m = e.to_string();
+                assert!(m.contains("ball") && m.contains("no transit clears"), "{m}");
+            }
+        }
+    }
+    assert!(went_around > 0, "no detour around any of the balls");
+
+    // A ball around the approach point (50 mm back along the electrode from the cut's first
+    // tip): no route reaches it, and the refusal says why.
+    let above = arm.fk(&q6(&straight.cut, 0)) * Point3::new(0.0, 0.0, -0.05);
+    standing.push(ball_at("wall", above, 0.02));
+    let e = cell(&standing).unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("reach-in") && m.contains("no transit clears"),
+        "{m}"
+    );
 }

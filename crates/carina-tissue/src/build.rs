@@ -2,13 +2,14 @@
 //!
 //! Geometry (trachea frame; `r` = inner radius, `R = r + t` outer radius, `L` = pipe length):
 //! * **Trachea wall**: the lower half-shell `r ≤ √(y² + z²) ≤ R`, `z ≤ 0`, `|x| ≤ L/2`, minus
-//!   the central hole `√(x² + y²) < hole_radius`, which is plugged with base tissue (the chicken
-//!   the tumor grows out of).
+//!   the hole `√(x² + (y − y₀)²) < hole_radius` (`y₀` = `tumor.offset_y_m`, 0 on the axis),
+//!   which is plugged with base tissue (the chicken the tumor grows out of).
 //! * **Base block**: `|x| ≤ length/2`, `|y| ≤ width/2`, top face at
 //!   `z_top = min(−R + thickness/2, 0)` (the pipe is pressed half the block's thickness into
 //!   the chicken), bottom at `z_top − thickness`; the pipe's own volume (`√(y²+z²) < R`,
 //!   `z ≤ 0`, `|x| ≤ L/2`) is carved out of it.
-//! * **Tumor**: the [`TumorShape`] of the config rooted at the lumen floor `(0, 0, −r)`, filling
+//! * **Tumor**: the [`TumorShape`] of the config rooted at the lumen floor under the hole's
+//!   centre, `(0, y₀, −√(r² − y₀²))`, filling
 //!   the free lumen inside it: voxels that are air after wall and base are placed, with
 //!   `|x| ≤ L/2`, `|y| < r` and either `z > 0` or `√(y² + z²) < r`.
 //!
@@ -32,8 +33,10 @@ pub struct Geometry {
     pub outer_radius_m: f64,
     /// Half of the pipe length.
     pub half_length_m: f64,
-    /// Radius of the central wall hole.
+    /// Radius of the wall hole.
     pub hole_radius_m: f64,
+    /// Across-airway position of the hole's (and the tumor's) centre.
+    pub hole_center_y_m: f64,
     /// Half extents of the base block in x and y.
     pub block_half_m: [f64; 2],
     /// Base block top face height.
@@ -53,6 +56,7 @@ impl Geometry {
             outer_radius_m: outer,
             half_length_m: t.length_m / 2.0,
             hole_radius_m: t.hole_radius_m,
+            hole_center_y_m: cfg.tumor.offset_y_m,
             block_half_m: [cfg.base.length_m / 2.0, cfg.base.width_m / 2.0],
             block_top_z_m: top,
             block_bottom_z_m: top - cfg.base.thickness_m,
@@ -75,9 +79,16 @@ impl Geometry {
             .then(|| -(r * r - y * y).max(0.0).sqrt())
     }
 
-    /// True when `(x, y)` lies over the central hole.
+    /// True when `(x, y)` lies over the wall hole.
     pub fn in_hole(&self, x: f64, y: f64) -> bool {
-        x * x + y * y < self.hole_radius_m * self.hole_radius_m
+        let dy = y - self.hole_center_y_m;
+        x * x + dy * dy < self.hole_radius_m * self.hole_radius_m
+    }
+
+    /// Where the tumor is rooted: the lumen floor under the hole's centre.
+    pub fn tumor_root(&self) -> Point3<f64> {
+        let (r, y) = (self.inner_radius_m, self.hole_center_y_m);
+        Point3::new(0.0, y, -(r * r - y * y).max(0.0).sqrt())
     }
 
     /// The label of a point before any tumor is added (air, base or trachea).
@@ -123,9 +134,9 @@ pub fn mix_seed(seed: u64, shape_seed: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The tumor shape of a config for a scene seed.
+/// The tumor shape of a config for a scene seed, rooted at [`Geometry::tumor_root`].
 pub fn tumor_shape(cfg: &TissueConfig, seed: u64) -> TumorShape {
-    let floor = Point3::new(0.0, 0.0, -cfg.trachea.inner_radius_m);
+    let floor = Geometry::of(cfg).tumor_root();
     TumorShape::from_config(&cfg.tumor, floor, mix_seed(seed, cfg.tumor.shape_seed))
 }
 
@@ -212,6 +223,7 @@ pub fn random_config(seed: u64) -> TissueConfig {
         },
         noise_amplitude: rng.random_range(0.03..0.15),
         shape_seed: rng.random_range(0..u32::MAX as u64),
+        offset_y_m: 0.0,
     };
     TissueConfig {
         voxel_size_m: 0.00025,
@@ -219,5 +231,30 @@ pub fn random_config(seed: u64) -> TissueConfig {
         base,
         trachea,
         tumor,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_off_axis_tumor_grows_through_its_own_hole() {
+        let mut cfg = random_config(4);
+        let r = cfg.trachea.inner_radius_m;
+        let y0 = r - cfg.trachea.hole_radius_m - 0.001;
+        cfg.tumor.offset_y_m = y0;
+        cfg.validate("test").unwrap();
+        let g = Geometry::of(&cfg);
+        assert!(g.in_hole(0.0, y0) && !g.in_hole(0.0, -y0));
+        let root = g.tumor_root();
+        assert!((root.y - y0).abs() < 1e-15);
+        // On the lumen floor under the hole's centre.
+        assert!((root.y.hypot(root.z) - r).abs() < 1e-12 && root.z < 0.0);
+        assert_eq!(tumor_shape(&cfg, 1).center_m, root);
+        // A hole pushed past the lumen is refused, naming the field.
+        cfg.tumor.offset_y_m = r - cfg.trachea.hole_radius_m + 1e-4;
+        let e = cfg.validate("test").unwrap_err().to_string();
+        assert!(e.contains("tissue.tumor.offset_y_m"), "{e}");
     }
 }

@@ -19,7 +19,7 @@ use nalgebra::{Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"CARTISS\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 struct W(Vec<u8>);
 
@@ -170,6 +170,7 @@ impl TissueModel {
         w.u32(u.lobes);
         w.f64s(&[u.lobe_amplitude, u.noise_amplitude]);
         w.u64(u.shape_seed);
+        w.f64(u.offset_y_m);
         self.initial_counts.iter().for_each(|n| w.u64(*n));
         w.grid(&self.grid);
         match &self.flap {
@@ -272,6 +273,7 @@ impl TissueModel {
             lobe_amplitude: r.f64()?,
             noise_amplitude: r.f64()?,
             shape_seed: r.u64()?,
+            offset_y_m: r.f64()?,
         };
         let config = TissueConfig {
             voxel_size_m,

@@ -76,7 +76,9 @@
 //! * **Perforation** (`perforated`, `min_wall_thickness_mm`): the wall is sampled along radial
 //!   lines (one per voxel of lumen surface, outside the hole); a line with no wall tissue left
 //!   (char counts as wall) is a perforation — the cut went through the full wall thickness.
-//!   The smallest remaining thickness over all lines is reported too.
+//!   The smallest remaining thickness over all lines is reported too: the nominal thickness
+//!   less the wall voxels the procedure removed along the line, so the voxel staircase of an
+//!   untouched wall (up to a voxel short of nominal on a sampled line) does not read as thinning.
 //!
 //!   Wall thickness is a scene parameter. The shipped models and [`random_config`] use
 //!   1.4–1.7 mm (the paper gives none). That is a decision, not a measurement: at the paper's

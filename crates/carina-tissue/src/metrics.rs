@@ -7,6 +7,14 @@ use crate::retract::lattice_offset;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
+/// Voxel counts by pre-procedure label ([`Material`] as index).
+#[derive(Debug, Default)]
+struct RemovalCounts {
+    vaporized: [u64; 5],
+    detached: [u64; 5],
+    remaining: [u64; 5],
+}
+
 /// The goal cut surface: the true lumen surface raised by the planned offset.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CutGoal {
@@ -40,8 +48,9 @@ pub struct OutcomeSummary {
     pub perforated: bool,
     /// Area of lumen surface over perforated wall (mm²).
     pub perforated_area_mm2: f64,
-    /// Smallest remaining wall thickness along a radial line outside the hole (mm; char counts
-    /// as wall).
+    /// Smallest remaining wall thickness along a radial line outside the hole (mm): the
+    /// nominal thickness less the wall the procedure removed along the line (char counts as
+    /// wall), so the voxel staircase of untouched wall reads as the nominal thickness.
     pub min_wall_thickness_mm: f64,
     /// Nominal wall thickness (mm).
     pub nominal_wall_thickness_mm: f64,
@@ -65,9 +74,11 @@ pub struct OutcomeSummary {
     pub resectable_tumor_mm3: f64,
     /// Of the resectable tumor, the share removed (vaporized or detached, %).
     pub resectable_tumor_removed_pct: f64,
-    /// The pre-procedure tumor above the planned kerf floor of all cuts, as a share of the
-    /// tumor (%): what the plan, executed exactly, removes. Set by the runner that knows the
-    /// plan ([`TissueModel::tumor_above_pct`]); `None` here.
+    /// The tumor the planned cuts remove when executed exactly on the true tissue, as a share
+    /// of the tumor (%): the planned tip paths swept at the planned power, speed and tool
+    /// orientation through a copy of the pre-procedure model, counted as
+    /// [`TissueModel::tumor_removed_pct`] counts the run (in the kerfs, or freed from every
+    /// anchor by the bond and tear rules). Set by the runner that knows the plan; `None` here.
     pub planned_tumor_removal_pct: Option<f64>,
     /// True when the retracted flap no longer touches the tissue.
     pub flap_detached: bool,
@@ -84,33 +95,55 @@ impl TissueModel {
         self.summary_with_surface(goal.offset_m, &|x, y| g.goal_surface_z(x, y, off))
     }
 
-    /// The share (%) of the pre-procedure tumor whose voxel centres lie above `floor(x, y)`
-    /// (trachea frame, m; `None` = nothing planned over that column).
-    pub fn tumor_above_pct(&self, floor: &dyn Fn(f64, f64) -> Option<f64>) -> f64 {
-        let [nx, ny, nz] = self.grid.dims();
-        let tumor = Material::Tumor;
-        let (mut above, mut all) = (0u64, 0u64);
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = self.grid.center_of(i, j, 0);
-                let f = floor(c.x, c.y);
-                for k in 0..nz {
-                    let n = self.grid.linear_index(i, j, k);
-                    if self.grid.voxels()[n].origin() != tumor {
-                        continue;
-                    }
-                    all += 1;
-                    if f.is_some_and(|f| self.grid.center_of(i, j, k).z > f) {
-                        above += 1;
-                    }
+    /// The tumor removed so far, as a percentage of the pre-procedure tumor: vaporized, or in
+    /// tissue no anchor holds any more (detached pieces and a detached flap; pending ablation
+    /// included). The summary's `tumor_only_removed_pct` is this figure.
+    pub fn tumor_removed_pct(&self) -> f64 {
+        if self.pending.is_some() {
+            let mut applied = self.clone();
+            applied.flush_ablation();
+            return applied.tumor_removed_pct();
+        }
+        let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
+        let c = self.removal_counts(&anchored, self.flap_detached_given(&anchored));
+        let t = Material::Tumor as usize;
+        let pre = self.initial_counts[t];
+        if pre == 0 {
+            0.0
+        } else {
+            100.0 * (c.vaporized[t] + c.detached[t]) as f64 / pre as f64
+        }
+    }
+
+    /// Voxels by pre-procedure label: vaporized, detached (no anchor holds them, or in the
+    /// detached flap) and remaining.
+    fn removal_counts(&self, anchored: &[bool], flap_detached: bool) -> RemovalCounts {
+        let mut c = RemovalCounts::default();
+        for (n, v) in self.grid.voxels().iter().enumerate() {
+            if v.moved() {
+                continue;
+            }
+            let o = v.origin() as usize;
+            match (v.material().is_tissue(), anchored[n]) {
+                (false, _) => c.vaporized[o] += 1,
+                (true, true) => c.remaining[o] += 1,
+                (true, false) => c.detached[o] += 1,
+            }
+        }
+        if let Some(f) = &self.flap {
+            for v in f.grid.voxels() {
+                let o = v.origin() as usize;
+                if *v == crate::material::Voxel::AIR {
+                    continue;
+                }
+                match (v.material().is_tissue(), flap_detached) {
+                    (false, _) => c.vaporized[o] += 1,
+                    (true, true) => c.detached[o] += 1,
+                    (true, false) => c.remaining[o] += 1,
                 }
             }
         }
-        if all == 0 {
-            0.0
-        } else {
-            100.0 * above as f64 / all as f64
-        }
+        c
     }
 
     /// The outcome against an arbitrary goal surface `z = goal(x, y)` (trachea frame, m), e.g.
@@ -129,7 +162,8 @@ impl TissueModel {
         // Volumes by pre-procedure label: vaporized, detached, remaining.
         let anchored = anchored_mask(&self.grid, &self.kerf_bottom, |_, _, _| true);
         let flap_detached = self.flap_detached_given(&anchored);
-        let (mut vap, mut det, mut rem) = ([0u64; 5], [0u64; 5], [0u64; 5]);
+        let counts = self.removal_counts(&anchored, flap_detached);
+        let (vap, det, rem) = (counts.vaporized, counts.detached, counts.remaining);
         let [nx, ny, _] = self.grid.dims();
         let foff = self
             .flap
@@ -137,47 +171,26 @@ impl TissueModel {
             .map(|f| lattice_offset(&self.grid, &f.grid));
         let (mut resectable, mut resected) = (0u64, 0u64);
         for (n, v) in self.grid.voxels().iter().enumerate() {
-            let o = v.origin() as usize;
-            if v.origin() == Material::Tumor {
-                let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
-                let c = self.grid.center_of(i, j, k);
-                let g = self.geometry.goal_surface_z(c.x, c.y, offset_m);
-                if g.is_some_and(|g| c.z > g) {
-                    resectable += 1;
-                    let gone = if v.moved() {
-                        // In the flap: gone when the flap came away or the tissue was cut.
-                        let in_flap = self
-                            .flap
-                            .as_ref()
-                            .zip(foff)
-                            .and_then(|(f, o)| f.grid.voxel(i - o[0], j - o[1], k - o[2]));
-                        flap_detached || !in_flap.is_some_and(|f| f.material().is_tissue())
-                    } else {
-                        !v.material().is_tissue() || !anchored[n]
-                    };
-                    resected += u64::from(gone);
-                }
-            }
-            if v.moved() {
+            if v.origin() != Material::Tumor {
                 continue;
             }
-            match (v.material().is_tissue(), anchored[n]) {
-                (false, _) => vap[o] += 1,
-                (true, true) => rem[o] += 1,
-                (true, false) => det[o] += 1,
-            }
-        }
-        if let Some(f) = &self.flap {
-            for v in f.grid.voxels() {
-                let o = v.origin() as usize;
-                if *v == crate::material::Voxel::AIR {
-                    continue;
-                }
-                match (v.material().is_tissue(), flap_detached) {
-                    (false, _) => vap[o] += 1,
-                    (true, true) => det[o] += 1,
-                    (true, false) => rem[o] += 1,
-                }
+            let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+            let c = self.grid.center_of(i, j, k);
+            let g = self.geometry.goal_surface_z(c.x, c.y, offset_m);
+            if g.is_some_and(|g| c.z > g) {
+                resectable += 1;
+                let gone = if v.moved() {
+                    // In the flap: gone when the flap came away or the tissue was cut.
+                    let in_flap = self
+                        .flap
+                        .as_ref()
+                        .zip(foff)
+                        .and_then(|(f, o)| f.grid.voxel(i - o[0], j - o[1], k - o[2]));
+                    flap_detached || !in_flap.is_some_and(|f| f.material().is_tissue())
+                } else {
+                    !v.material().is_tissue() || !anchored[n]
+                };
+                resected += u64::from(gone);
             }
         }
         let (t, b, w) = (
@@ -245,29 +258,35 @@ impl TissueModel {
             for ip in 0..=nphi {
                 let phi = -std::f64::consts::FRAC_PI_2 + dphi + ip as f64 * dphi;
                 let (sy, cz) = (phi.sin(), -phi.cos());
+                let y0 = g.hole_center_y_m;
                 let near_hole = [r, r + t]
                     .iter()
-                    .any(|rho| x * x + (rho * sy).powi(2) < hole2);
+                    .any(|rho| x * x + (rho * sy - y0).powi(2) < hole2);
                 if near_hole {
                     continue;
                 }
-                let mut kept = 0usize;
+                let (mut wall, mut kept) = (0usize, 0usize);
                 for q in 0..samples {
                     let rho = r + (q as f64 + 0.5) * t / samples as f64;
                     let p = Point3::new(x, rho * sy, rho * cz);
                     let v = self
                         .grid
                         .index_of_point(&p)
-                        .and_then(|[i, j, k]| self.grid.voxel(i, j, k));
-                    if v.is_some_and(|v| {
-                        v.origin() == Material::Trachea && v.material().is_tissue()
-                    }) {
-                        kept += 1;
-                    }
+                        .and_then(|[i, j, k]| self.grid.voxel(i, j, k))
+                        .filter(|v| v.origin() == Material::Trachea);
+                    wall += usize::from(v.is_some());
+                    kept += usize::from(v.is_some_and(|v| v.material().is_tissue()));
                 }
-                let thick = kept as f64 * t / samples as f64;
+                // The wall the procedure took along this line, off the nominal thickness: the
+                // voxelized wall's own staircase is not thinning.
+                let perforated = kept == 0 && wall > 0;
+                let thick = if perforated {
+                    0.0
+                } else {
+                    t - (wall - kept) as f64 * t / samples as f64
+                };
                 out.min_thickness_m = out.min_thickness_m.min(thick);
-                if kept == 0 {
+                if perforated {
                     out.perforated_lines += 1;
                     out.perforated_area_mm2 += (s * 1e3) * (dphi * r * 1e3);
                 }

@@ -167,8 +167,9 @@ impl TissueModel {
         })
     }
 
-    /// True when a flap exists and none of its tissue voxels is held ([`Bonds::holds`], as a
-    /// face neighbour in the pre-procedure lattice) by anchored tissue of the main grid.
+    /// True when a flap with tissue in it exists and none of its tissue voxels is held
+    /// ([`Bonds::holds`], as a face neighbour in the pre-procedure lattice) by anchored tissue
+    /// of the main grid. A flap whose tissue was all vaporized has not come away.
     pub fn flap_detached(&self) -> bool {
         if self.flap.is_none() {
             return false;
@@ -188,12 +189,14 @@ impl TissueModel {
         // Only tissue that is itself held in place can hold the flap: a free piece it touches
         // comes away with it.
         let [fx, fy, fz] = f.grid.dims();
+        let mut tissue = false;
         for k in 0..fz {
             for j in 0..fy {
                 for i in 0..fx {
                     if !f.grid.is_occupied(i, j, k) {
                         continue;
                     }
+                    tissue = true;
                     let (a, b, c) = (i + off[0], j + off[1], k + off[2]);
                     let n = self.grid.linear_index(a, b, c);
                     let fv = f.grid.voxels()[f.grid.linear_index(i, j, k)];
@@ -209,7 +212,7 @@ impl TissueModel {
                 }
             }
         }
-        true
+        tissue
     }
 
     /// The current flap grown to cover main-grid indices `lo..=hi` (a fresh one if none).

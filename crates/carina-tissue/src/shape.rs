@@ -165,6 +165,7 @@ mod tests {
             lobe_amplitude: 0.2,
             noise_amplitude: 0.1,
             shape_seed: 7,
+            offset_y_m: 0.0,
         }
     }
 

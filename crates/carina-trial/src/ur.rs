@@ -110,6 +110,8 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         home_q_rad: home,
         tool_solids: &tool_solids,
         obstacles_in_trachea: &[],
+        arm_solids: None,
+        standing_in_base: &[],
     };
     let mut pcfg = ProcedureConfig::from_sections(&planner, &cfg.supervisor, &cfg.cautery);
     pcfg.grip_x_m = proc.grip_x_m;

@@ -422,6 +422,22 @@ impl Run<'_, '_> {
     }
 
     /// The electrode as the planner sees it: the kerf at the planned power and speed.
+    /// Where the first pass starts (`None`: the cell does not know where the jaws are).
+    ///
+    /// With the jaws' shapes known, the first pass starts with its kerf reaching the grip
+    /// point (the tool leans away from the gripper, so under a jaw high above the floor the
+    /// tip reaches past its face) and [`Procedure::plan`] backs it off until the cut clears
+    /// every obstacle. Without the shapes, the kerf stops [`JAW_SAFETY_M`] short of the jaws'
+    /// −x face.
+    fn first_pass_start(&self, tool: &CutTool) -> Option<f64> {
+        let g = self.cfg.grip_x_m?;
+        Some(if self.cell.obstacles_in_trachea.is_empty() {
+            g - self.cfg.jaw_half_length_m - JAW_SAFETY_M - tool.kerf_radius_m
+        } else {
+            g - tool.kerf_radius_m
+        })
+    }
+
     fn tool(&self) -> CutTool {
         CutTool {
             kerf_radius_m: self.cfg.kerf().kerf_radius_m,
@@ -458,23 +474,23 @@ impl Run<'_, '_> {
                 self.carry.first_extent = Some(extent);
                 // The segmented tumor bleeds past its true end, where the jaws sit.
                 extent.x_max_m -= self.cfg.gripper_margin_m;
-                first_x = self
-                    .cfg
-                    .grip_x_m
-                    .map(|g| g - self.cfg.jaw_half_length_m - JAW_SAFETY_M - tool.kerf_radius_m);
+                first_x = self.first_pass_start(&tool);
                 extent
             }
             // Cutting works from the gripper side: the far end and the sides do not move, and
             // a thin edge seen in cycle 0 may fade from later snapshots (or the whole rest,
             // when it lies low against the wall); the band goes on to the far end seen.
-            Some(e0) if tumor.len() < carina_planner::MIN_TUMOR_POINTS => e0,
-            Some(e0) => {
-                let mut extent = carina_planner::tumor_extent(&tumor)?;
-                extent.x_min_m = extent.x_min_m.min(e0.x_min_m);
-                extent.y_min_m = extent.y_min_m.min(e0.y_min_m);
-                extent.y_max_m = extent.y_max_m.max(e0.y_max_m);
-                extent
-            }
+            Some(e0) => match carina_planner::tumor_extent(&tumor) {
+                Ok(mut extent) => {
+                    extent.x_min_m = extent.x_min_m.min(e0.x_min_m);
+                    extent.y_min_m = extent.y_min_m.min(e0.y_min_m);
+                    extent.y_max_m = extent.y_max_m.max(e0.y_max_m);
+                    extent
+                }
+                // Too little of it seen now (before or after dropping stray points).
+                Err(carina_planner::PlannerError::TooFewPoints { .. }) => e0,
+                Err(e) => return Err(e),
+            },
         };
         let cycles_left = p.cuts - rec.cycle;
         let index = rec.cycle as usize;
@@ -522,19 +538,25 @@ impl Run<'_, '_> {
             }
         };
         let rmse_m = match &self.carry.predicted {
-            Some(pred) => {
-                let now = carina_planner::plan_pass(
-                    surface,
-                    trust,
-                    pred.path.x_m,
-                    pred.y_range_m,
-                    pred.z_top_m,
-                    p.offset_m,
-                    &tool,
-                    pred.path.index,
-                )?;
-                Some(carina_planner::path_rmse_m(&pred.path, &now)?)
-            }
+            Some(pred) => match carina_planner::plan_pass(
+                surface,
+                trust,
+                pred.path.x_m,
+                pred.y_range_m,
+                pred.z_top_m,
+                p.offset_m,
+                &tool,
+                pred.path.index,
+            ) {
+                Ok(now) => Some(carina_planner::path_rmse_m(&pred.path, &now)?),
+                // The predicted pass has no tumor or no trusted surface on this snapshot (it
+                // was freed, or lies in the cut's shadow): there is nothing to compare.
+                Err(
+                    carina_planner::PlannerError::NothingToCut { .. }
+                    | carina_planner::PlannerError::NoSurface { .. },
+                ) => None,
+                Err(e) => return Err(e),
+            },
             None => None,
         };
         let y_range_m = (schedule.y_min_m, schedule.y_max_m);

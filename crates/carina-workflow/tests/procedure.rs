@@ -321,6 +321,8 @@ fn go_until(
         home_q_rad: HOME,
         tool_solids: &[],
         obstacles_in_trachea: &[],
+        arm_solids: None,
+        standing_in_base: &[],
     };
     let dev = Devices {
         arm: rig.arm.as_ref(),

@@ -80,6 +80,10 @@ pub struct TumorConfig {
     /// Extra seed for the tumor shape (mixed with the scene seed).
     #[serde(default)]
     pub shape_seed: u64,
+    /// Where the tumor grows across the airway (m, +y): the centre of its footprint and of the
+    /// wall hole it grows through, off the airway axis; 0 = on the axis.
+    #[serde(default)]
+    pub offset_y_m: f64,
 }
 
 impl TissueConfig {
@@ -153,6 +157,13 @@ impl TissueConfig {
                 ctx,
                 "tissue.tumor.eccentricity",
                 "must be in [0, 1)",
+            ));
+        }
+        if !u.offset_y_m.is_finite() || u.offset_y_m.abs() + t.hole_radius_m >= t.inner_radius_m {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.tumor.offset_y_m",
+                "the hole at this offset reaches past the lumen (|offset_y_m| + hole_radius_m must be < inner_radius_m)",
             ));
         }
         non_negative(ctx, "tissue.tumor.lobe_amplitude", u.lobe_amplitude)?;

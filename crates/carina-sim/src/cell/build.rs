@@ -52,11 +52,11 @@ fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts>
 /// the stage retracting along the trachea's +x.
 pub fn default_gripper_base(scene: &Scene) -> Pose {
     let t = &scene.tissue;
-    let floor_z = -t.trachea.inner_radius_m;
+    let root = carina_tissue::Geometry::of(t).tumor_root();
     let grip_in_trachea = [
         t.tumor.diameter_m / 2.0 + 0.001,
-        0.0,
-        floor_z + t.tumor.height_m / 2.0,
+        root.y,
+        root.z + t.tumor.height_m / 2.0,
     ];
     let base_in_trachea = [
         grip_in_trachea[0] - GRIP_POINT_IN_GRIPPER_BASE[0],

@@ -6,6 +6,7 @@ pub mod expert;
 pub mod observer;
 pub mod perception;
 pub mod record;
+pub mod replay;
 pub mod truth;
 
 use crate::{PerceptionChoice, Result, TrialOptions, TrialOutcome, create_out};
@@ -237,6 +238,23 @@ fn run_scene_inner(
         o.pose = trachea_from_gripper * o.pose;
     }
 
+    // The UR10e's transits are checked against the UR5 and its camera, which stand at their
+    // home joints through the procedure (in the UR10e's base frame as the workflow believes).
+    let arm_solids = carina_planner::ArmSolids::load(
+        &scene.resolve(&scene.robots.ur10e.urdf),
+        &arm,
+        &tool_solids,
+    )?;
+    let ur5_urdf = scene.resolve(&scene.robots.ur5.urdf);
+    let mount_urdf = scene.resolve(&scene.camera.mount_urdf);
+    let standing = carina_planner::standing_arm_solids(
+        "ur5",
+        &carina_kinematics::ArmModel::ur5_from_urdf(&ur5_urdf, Some(&mount_urdf))?,
+        &ur5_urdf,
+        Some(&mount_urdf),
+        &scene.robots.ur5.home_q_rad,
+        &(calib.world_from_ur10e_base.inverse() * calib.world_from_ur5_base),
+    )?;
     let cell = CellModel {
         arm: &arm,
         world_from_base: calib.world_from_ur10e_base,
@@ -245,6 +263,8 @@ fn run_scene_inner(
         home_q_rad: scene.robots.ur10e.home_q_rad,
         tool_solids: &tool_solids,
         obstacles_in_trachea: &obstacles,
+        arm_solids: Some(&arm_solids),
+        standing_in_base: &standing,
     };
     let mut cfg = ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
     // Where the jaws were clamped: a cell fact, like the tissue pose.
@@ -275,13 +295,14 @@ fn run_scene_inner(
         cuts: scene.planner.cuts,
     };
     let mut captures = CaptureWriter::new(&out, false);
-    let mut truth = TruthObserver::new(
-        &backend,
-        &camera,
-        goal,
-        cell.world_from_trachea,
-        cfg.kerf().kerf_radius_m,
+    let replay = replay::PlanReplay::new(
+        backend.with_cell(|c| c.tissue().clone()),
+        cfg.cautery,
+        cfg.power_w,
+        cfg.speed_m_per_s,
+        cfg.planner.pitch_rad,
     );
+    let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea, replay);
     truth.quiet = opts.quiet;
     // The rerun recording, beside the other writers: failing to start or write it loses
     // nothing else and is reported like a lost capture.
@@ -330,6 +351,7 @@ fn run_scene_inner(
 
     say("[3/3] measuring the outcome ...".into());
     let planned_removal_pct = truth.planned_removal_pct();
+    let replay_error = truth.replay_error().map(str::to_string);
     let (mut outcome, sim_time_s, events) = backend.with_cell(|c| {
         (
             c.tissue().summary(&goal),
@@ -371,6 +393,6 @@ fn run_scene_inner(
         summary,
         report,
         truths,
-        observer_error: crate::observer_errors([captures.error, recording_error]),
+        observer_error: crate::observer_errors([captures.error, recording_error, replay_error]),
     })
 }

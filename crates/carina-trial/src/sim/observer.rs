@@ -2,19 +2,16 @@
 //! against the truth the workflow never sees (labels, the true trachea surface, the tip track,
 //! the voxel tissue).
 
+use super::replay::PlanReplay;
 use super::truth::{LabeledCamera, heights_above_goal_m};
 use carina_core::{DetectionClass, LabeledBox};
 use carina_perception::{Segmentation, box_iou, mask_iou};
-use carina_planner::{KerfFloor, PlannedPath};
+use carina_planner::PlannedPath;
 use carina_sim::SimBackend;
 use carina_surface::FittedSurface;
 use carina_tissue::CutGoal;
 use carina_workflow::{CycleRecord, CycleTruth, Observer, Stage};
 use nalgebra::Point3;
-
-/// Cell of the planned kerf floor's height map (m): half the 0.25 mm voxel of the shipped
-/// scenes, finer than the voxels it is compared with.
-const FLOOR_CELL_M: f64 = 1.25e-4;
 
 /// Distance from `p` to the polyline `path` (m).
 pub fn distance_to_polyline(p: &Point3<f64>, path: &[Point3<f64>]) -> f64 {
@@ -36,11 +33,12 @@ pub struct TruthObserver<'a> {
     world_from_trachea: carina_core::Pose,
     /// The path being executed, in the world frame.
     path_in_world: Vec<Point3<f64>>,
-    /// The kerf radius the plan assumed (m).
-    kerf_radius_m: f64,
-    /// The path of the cycle under way, and those of the cycles done.
+    /// The planned cuts, executed exactly on a copy of the true tissue.
+    replay: PlanReplay,
+    /// The path of the cycle under way.
     pending: Option<PlannedPath>,
-    executed: Vec<PlannedPath>,
+    /// A replay that failed (the planned removal is then unknown).
+    replay_error: Option<String>,
     /// One entry per cycle seen.
     pub truths: Vec<CycleTruth>,
     /// Print nothing (the removal so far is printed after each cycle otherwise).
@@ -50,13 +48,13 @@ pub struct TruthObserver<'a> {
 impl<'a> TruthObserver<'a> {
     /// Scores runs on `backend`, whose labelled captures come from `camera`; `goal` is the cut
     /// goal (true surface + offset), `world_from_trachea` the frame the plan is in and
-    /// `kerf_radius_m` the kerf the plan assumed.
+    /// `replay` the copy of the tissue the planned cuts are replayed on.
     pub fn new(
         backend: &'a SimBackend,
         camera: &'a LabeledCamera,
         goal: CutGoal,
         world_from_trachea: carina_core::Pose,
-        kerf_radius_m: f64,
+        replay: PlanReplay,
     ) -> Self {
         Self {
             backend,
@@ -64,9 +62,9 @@ impl<'a> TruthObserver<'a> {
             goal,
             world_from_trachea,
             path_in_world: Vec::new(),
-            kerf_radius_m,
+            replay,
             pending: None,
-            executed: Vec::new(),
+            replay_error: None,
             truths: Vec::new(),
             quiet: false,
         }
@@ -80,17 +78,19 @@ impl<'a> TruthObserver<'a> {
         &mut self.truths[i]
     }
 
-    /// The ground-truth tumor above the planned kerf floor of every cut done (% of the tumor):
-    /// what the plans, executed exactly, remove. `None` before the first cut.
+    /// The tumor the plans of every cycle done remove when executed exactly on the true
+    /// tissue (% of the tumor, [`PlanReplay`]). `None` before the first cut, or when a replay
+    /// failed ([`TruthObserver::replay_error`]).
     pub fn planned_removal_pct(&self) -> Option<f64> {
-        if self.executed.is_empty() {
-            return None;
-        }
-        let floor = KerfFloor::of_paths(&self.executed, self.kerf_radius_m, FLOOR_CELL_M);
-        Some(
-            self.backend
-                .with_cell(|c| c.tissue().tumor_above_pct(&|x, y| floor.z_at(x, y))),
-        )
+        self.replay_error
+            .is_none()
+            .then(|| self.replay.removed_pct())
+            .flatten()
+    }
+
+    /// Why the planned removal is unknown, if a replay failed.
+    pub fn replay_error(&self) -> Option<&str> {
+        self.replay_error.as_deref()
     }
 
     fn max_path_error_m(&self) -> f64 {
@@ -168,7 +168,12 @@ impl Observer for TruthObserver<'_> {
 
     fn cycle_done(&mut self, record: &CycleRecord) {
         let goal = self.goal;
-        self.executed.extend(self.pending.take());
+        if let Some(path) = self.pending.take()
+            && self.replay_error.is_none()
+            && let Err(e) = self.replay.cut(&path)
+        {
+            self.replay_error = Some(format!("replaying cut {}: {e}", path.index));
+        }
         let planned = self.planned_removal_pct();
         let s = self.backend.with_cell(|c| c.tissue().summary(&goal));
         let removed = s.tumor_volume_removed_pct;

@@ -365,7 +365,7 @@ fn write_plots(out: &Path, rows: &[Row]) -> Result<Vec<String>> {
             "planned_vs_achieved.svg",
             plot::scatter(
                 "Planned vs achieved tumor removal",
-                "planned: tumor above the planned kerf floor (%)",
+                "planned: the plan replayed exactly on the true tissue (%)",
                 "achieved: tumor removed (%)",
                 &planned,
             ),

@@ -27,6 +27,7 @@ pub const COLUMNS: &[&str] = &[
     "roll_deg",
     "pitch_deg",
     "shift_x_mm",
+    "tumor_offset_y_mm",
     "completed",
     "ended",
     "faulted",
@@ -150,6 +151,7 @@ impl Row {
             ("roll_deg", f(p.roll_deg, 3)),
             ("pitch_deg", f(p.pitch_deg, 3)),
             ("shift_x_mm", f(p.shift_x_mm, 3)),
+            ("tumor_offset_y_mm", f(p.tumor_offset_y_mm, 3)),
         ];
         match run {
             Ok(t) => cells.extend(outcome_cells(t)),
@@ -244,7 +246,13 @@ fn outcome_cells(t: &SimTrial) -> Vec<(&'static str, String)> {
         ),
         (
             "wall_thinning_mm",
-            f(o.nominal_wall_thickness_mm - o.min_wall_thickness_mm, 3),
+            // `abs` turns an untouched wall's −0 into 0.
+            f(
+                (o.nominal_wall_thickness_mm - o.min_wall_thickness_mm)
+                    .max(0.0)
+                    .abs(),
+                3,
+            ),
         ),
         ("flap_detached", o.flap_detached.to_string()),
         ("max_path_error_mm", of(s.max_path_error_mm)),

@@ -4,12 +4,14 @@
 //! about it derives from that one number, so any row can be re-run alone. Its tissue starts
 //! from [`carina_tissue::random_config`] (base block, tumor diameter 16–24 mm, height 50–100 %
 //! of the airway radius, eccentricity 0–0.6, 0–5 lobes, surface noise) and the study widens it
-//! ([`StudyRanges`]): airway radius 8–12 mm, wall 1.2–2.5 mm, the whole model tilted up to 10°
-//! in a random direction and shifted along the airway by up to ±10 mm. The hole radius and the
-//! tumor height keep their drawn share of the airway radius.
+//! ([`StudyRanges`]): airway radius 8–12 mm, wall 1.2–2.5 mm, the tumor (and its hole) off the
+//! airway axis by up to ±4 mm, the whole model tilted up to 10° in a random direction and
+//! shifted along the airway by up to ±10 mm. The hole radius and the tumor height keep their
+//! drawn share of the airway radius; the offset is drawn within what keeps the hole 1 mm inside
+//! the lumen's edge (`|offset| + hole radius ≤ airway radius − 1 mm`).
 //!
-//! Not drawn, because the tissue model has no such feature yet: the tumor off the airway axis
-//! (`TumorConfig` has no offset), cartilage rings and a bend of the airway.
+//! Not drawn, because the tissue model has no such feature yet: cartilage rings and a bend of
+//! the airway.
 
 use carina_core::scene::TissueConfig;
 use rand::{Rng, SeedableRng};
@@ -27,15 +29,22 @@ pub struct StudyRanges {
     pub max_tilt_rad: f64,
     /// Largest shift along the airway (m), either way.
     pub max_shift_m: f64,
+    /// Largest offset of the tumor from the airway axis (m), either way.
+    pub max_offset_y_m: f64,
 }
 
-/// The ranges: radius 8–12 mm, wall 1.2–2.5 mm, tilt ≤ 10°, shift ≤ ±10 mm.
+/// The ranges: radius 8–12 mm, wall 1.2–2.5 mm, tilt ≤ 10°, shift ≤ ±10 mm, tumor
+/// off the axis by ≤ ±4 mm.
 pub const RANGES: StudyRanges = StudyRanges {
     inner_radius_m: [0.008, 0.012],
     wall_thickness_m: [0.0012, 0.0025],
     max_tilt_rad: 10.0 * std::f64::consts::PI / 180.0,
     max_shift_m: 0.010,
+    max_offset_y_m: 0.004,
 };
+
+/// How far inside the lumen's edge an off-axis hole stays (m).
+const HOLE_EDGE_MARGIN_M: f64 = 0.001;
 
 /// SplitMix64's finalizer.
 fn splitmix(mut z: u64) -> u64 {
@@ -76,6 +85,14 @@ pub fn random_tissue_in(seed: u64, ranges: &StudyRanges) -> TissueConfig {
     // azimuth (exactly: cos tilt = cos roll · cos pitch; see `Params::tilt_deg`).
     cfg.pose.rpy_rad = [tilt * azimuth.cos(), tilt * azimuth.sin(), 0.0];
     cfg.pose.xyz_m = [shift, 0.0, 0.0];
+    let room =
+        (cfg.trachea.inner_radius_m - cfg.trachea.hole_radius_m - HOLE_EDGE_MARGIN_M).max(0.0);
+    let reach = ranges.max_offset_y_m.min(room);
+    cfg.tumor.offset_y_m = if reach > 0.0 {
+        rng.random_range(-reach..reach)
+    } else {
+        0.0
+    };
     cfg
 }
 
@@ -108,6 +125,8 @@ pub struct Params {
     pub pitch_deg: f64,
     /// Shift of the model along the world x, the airway (mm).
     pub shift_x_mm: f64,
+    /// Offset of the tumor from the airway axis (mm).
+    pub tumor_offset_y_mm: f64,
 }
 
 impl Params {
@@ -131,6 +150,7 @@ impl Params {
             roll_deg: roll.to_degrees(),
             pitch_deg: pitch.to_degrees(),
             shift_x_mm: cfg.pose.xyz_m[0] * 1e3,
+            tumor_offset_y_mm: u.offset_y_m * 1e3,
         }
     }
 }
@@ -152,7 +172,7 @@ mod tests {
 
     #[test]
     fn models_stay_in_the_ranges_and_validate() {
-        let mut tilts = Vec::new();
+        let (mut tilts, mut offsets) = (Vec::new(), Vec::new());
         for i in 0..200 {
             let cfg = random_tissue(model_seed(3, i));
             cfg.validate("study model").unwrap();
@@ -162,11 +182,19 @@ mod tests {
             assert!(p.tilt_deg <= 10.0 + 1e-9, "{p:?}");
             assert!(p.shift_x_mm.abs() <= 10.0, "{p:?}");
             assert!(p.hole_radius_mm < p.inner_radius_mm, "{p:?}");
+            assert!(p.tumor_offset_y_mm.abs() <= 4.0, "{p:?}");
+            assert!(
+                p.tumor_offset_y_mm.abs() + p.hole_radius_mm <= p.inner_radius_mm - 1.0 + 1e-9,
+                "{p:?}"
+            );
             tilts.push(p.tilt_deg);
+            offsets.push(p.tumor_offset_y_mm.abs());
         }
         // The draw covers the ranges, not a corner of them.
         let max = tilts.iter().cloned().fold(0.0, f64::max);
         assert!(max > 9.0, "largest tilt {max}°");
+        let max = offsets.iter().cloned().fold(0.0, f64::max);
+        assert!(max > 3.0, "largest offset {max} mm");
     }
 
     #[test]

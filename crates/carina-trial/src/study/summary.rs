@@ -15,7 +15,7 @@ pub const METRICS: &[(&str, &str)] = &[
     ("tumor_only_removed_pct", "tumor removed / tumor (%)"),
     (
         "planned_tumor_removal_pct",
-        "tumor above the planned kerf floor (%)",
+        "tumor the plan removes, replayed exactly on the true tissue (%)",
     ),
     (
         "resectable_tumor_removed_pct",

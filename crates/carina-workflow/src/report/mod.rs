@@ -24,7 +24,8 @@ pub struct CycleTruth {
     pub tumor_box_iou: Option<f64>,
     /// Tumor volume removed after this cycle's cut (%).
     pub tumor_volume_removed_pct: Option<f64>,
-    /// Tumor above the planned kerf floor of the cuts so far (% of the tumor).
+    /// Tumor the cuts so far remove when their plans are replayed exactly on the true tissue
+    /// (% of the tumor).
     pub planned_tumor_removal_pct: Option<f64>,
     /// Of the tumor above the goal surface, the share removed so far (%).
     pub resectable_tumor_removed_pct: Option<f64>,
