@@ -1,7 +1,10 @@
 //! Building the voxel model from scene parameters, and the random model generator.
 //!
 //! Geometry (trachea frame; `r` = inner radius, `R = r + t` outer radius, `L` = pipe length):
-//! * **Trachea wall**: the lower half-shell `r ≤ √(y² + z²) ≤ R`, `z ≤ 0`, `|x| ≤ L/2`, minus
+//! * **Trachea wall**: the lower half-shell `r ≤ √(y² + z²) ≤ R`, `z ≤ 0`, `|x| ≤ L/2`, with
+//!   `(y, z)` taken from the airway's axis at `x` (straight, or the gentle bend
+//!   `(κ_y x²/2, κ_z x²/2)`) and `r`, `R = r + t` the lumen and outer radii at `x` (the
+//!   cartilage rings move both in by `relief · ½(1 + cos 2π(x − phase)/period)`), minus
 //!   the hole `√(x² + (y − y₀)²) < hole_radius` (`y₀` = `tumor.offset_y_m`, 0 on the axis),
 //!   which is plugged with base tissue (the chicken the tumor grows out of).
 //! * **Base block**: `|x| ≤ length/2`, `|y| ≤ width/2`, top face at
@@ -37,6 +40,14 @@ pub struct Geometry {
     pub hole_radius_m: f64,
     /// Across-airway position of the hole's (and the tumor's) centre.
     pub hole_center_y_m: f64,
+    /// Cartilage ring period along the airway (0 = smooth).
+    pub ring_period_m: f64,
+    /// Ring relief into the lumen, crest to trough.
+    pub ring_relief_m: f64,
+    /// Where a ring's crest lies along the airway.
+    pub ring_phase_m: f64,
+    /// Axis curvature toward +y and +z (1/m).
+    pub bend_per_m: [f64; 2],
     /// Half extents of the base block in x and y.
     pub block_half_m: [f64; 2],
     /// Base block top face height.
@@ -57,26 +68,71 @@ impl Geometry {
             half_length_m: t.length_m / 2.0,
             hole_radius_m: t.hole_radius_m,
             hole_center_y_m: cfg.tumor.offset_y_m,
+            ring_period_m: t.ring_period_m,
+            ring_relief_m: t.ring_relief_m,
+            ring_phase_m: t.ring_phase_m,
+            bend_per_m: t.bend_per_m,
             block_half_m: [cfg.base.length_m / 2.0, cfg.base.width_m / 2.0],
             block_top_z_m: top,
             block_bottom_z_m: top - cfg.base.thickness_m,
         }
     }
 
-    /// The true lumen surface height `−√(r² − y²)` over the pipe (`|x| ≤ L/2`, `|y| ≤ r`).
+    /// The airway axis at `x`: its `(y, z)` (the bend).
+    pub fn axis_at(&self, x: f64) -> (f64, f64) {
+        let h = 0.5 * x * x;
+        (self.bend_per_m[0] * h, self.bend_per_m[1] * h)
+    }
+
+    /// The lumen radius at `x`: the inner radius less the rings' relief there.
+    pub fn lumen_radius_at(&self, x: f64) -> f64 {
+        if self.ring_period_m <= 0.0 || self.ring_relief_m <= 0.0 {
+            return self.inner_radius_m;
+        }
+        let phase = std::f64::consts::TAU * (x - self.ring_phase_m) / self.ring_period_m;
+        self.inner_radius_m - self.ring_relief_m * 0.5 * (1.0 + phase.cos())
+    }
+
+    /// The wall thickness (the same over rings and troughs).
+    pub fn wall_thickness_m(&self) -> f64 {
+        self.outer_radius_m - self.inner_radius_m
+    }
+
+    /// The true lumen surface height `z_c − √(r(x)² − (y − y_c)²)` over the pipe (`|x| ≤ L/2`,
+    /// `|y − y_c| ≤ r(x)`), with `(y_c, z_c)` the axis and `r(x)` the lumen radius at `x`.
     pub fn trachea_surface_z(&self, x: f64, y: f64) -> Option<f64> {
-        let r = self.inner_radius_m;
-        (x.abs() <= self.half_length_m && y.abs() <= r).then(|| -(r * r - y * y).max(0.0).sqrt())
+        self.surface_at_offset(x, y, 0.0)
+    }
+
+    fn surface_at_offset(&self, x: f64, y: f64, offset_m: f64) -> Option<f64> {
+        let (yc, zc) = self.axis_at(x);
+        let r = self.lumen_radius_at(x) - offset_m;
+        let dy = y - yc;
+        (x.abs() <= self.half_length_m && dy.abs() <= r && r > 0.0)
+            .then(|| zc - (r * r - dy * dy).max(0.0).sqrt())
     }
 
     /// The goal surface of a cut `offset_m` clear of the wall: the lumen surface moved inward
-    /// along its normal by the offset, `−√((r − offset)² − y²)` over the pipe (`|y| < r −
-    /// offset`). The one definition the planner aims at, the resectable share is counted
-    /// above and the cut-surface RMSE is measured against.
+    /// along the cross-section's normal by the offset, `z_c − √((r(x) − offset)² − (y − y_c)²)`
+    /// over the pipe (`|y − y_c| < r(x) − offset`). Exact for a smooth pipe; over rings it is
+    /// the offset within each cross-section, short of the normal offset on a ring's flank by
+    /// the factor `cos` of the flank's slope. The one definition the planner aims at, the
+    /// resectable share is counted above and the cut-surface RMSE is measured against.
     pub fn goal_surface_z(&self, x: f64, y: f64, offset_m: f64) -> Option<f64> {
-        let r = self.inner_radius_m - offset_m;
-        (x.abs() <= self.half_length_m && y.abs() < r && r > 0.0)
-            .then(|| -(r * r - y * y).max(0.0).sqrt())
+        let (yc, _) = self.axis_at(x);
+        let r = self.lumen_radius_at(x) - offset_m;
+        if (y - yc).abs() >= r {
+            return None;
+        }
+        self.surface_at_offset(x, y, offset_m)
+    }
+
+    /// `(ρ², dy, dz, r(x))` of `p`: its squared distance from the axis at its `x`, its
+    /// offsets from it and the lumen radius there.
+    fn local(&self, p: &Point3<f64>) -> (f64, f64, f64, f64) {
+        let (yc, zc) = self.axis_at(p.x);
+        let (dy, dz) = (p.y - yc, p.z - zc);
+        (dy * dy + dz * dz, dy, dz, self.lumen_radius_at(p.x))
     }
 
     /// True when `(x, y)` lies over the wall hole.
@@ -87,15 +143,16 @@ impl Geometry {
 
     /// Where the tumor is rooted: the lumen floor under the hole's centre.
     pub fn tumor_root(&self) -> Point3<f64> {
-        let (r, y) = (self.inner_radius_m, self.hole_center_y_m);
-        Point3::new(0.0, y, -(r * r - y * y).max(0.0).sqrt())
+        let y = self.hole_center_y_m;
+        let r = self.lumen_radius_at(0.0);
+        Point3::new(0.0, y, self.trachea_surface_z(0.0, y).unwrap_or(-r))
     }
 
     /// The label of a point before any tumor is added (air, base or trachea).
     pub fn static_material(&self, p: &Point3<f64>) -> Material {
-        let rho2 = p.y * p.y + p.z * p.z;
-        let in_pipe = p.x.abs() <= self.half_length_m && p.z <= 0.0;
-        let (ri, ro) = (self.inner_radius_m, self.outer_radius_m);
+        let (rho2, _, dz, ri) = self.local(p);
+        let in_pipe = p.x.abs() <= self.half_length_m && dz <= 0.0;
+        let ro = self.outer_radius_m - (self.inner_radius_m - ri);
         if in_pipe && rho2 < ri * ri {
             return Material::Air;
         }
@@ -119,10 +176,8 @@ impl Geometry {
 
     /// True when a tumor may occupy `p` (the free lumen region, see the module docs).
     pub fn tumor_allowed(&self, p: &Point3<f64>) -> bool {
-        let ri = self.inner_radius_m;
-        p.x.abs() <= self.half_length_m
-            && p.y.abs() < ri
-            && (p.z > 0.0 || p.y * p.y + p.z * p.z < ri * ri)
+        let (rho2, dy, dz, ri) = self.local(p);
+        p.x.abs() <= self.half_length_m && dy.abs() < ri && (dz > 0.0 || rho2 < ri * ri)
     }
 }
 
@@ -148,12 +203,14 @@ pub(crate) fn build_grid(cfg: &TissueConfig, seed: u64) -> Result<(VoxelGrid, Tu
     let shape = tumor_shape(cfg, seed);
     let margin = 2.0 * s;
     let tumor_top = shape.center_m.z + shape.semi_axes_m.z * shape.max_profile();
+    // How far the bend moves the axis at the pipe's ends.
+    let sag = 0.5 * g.bend_per_m[0].abs().max(g.bend_per_m[1].abs()) * g.half_length_m.powi(2);
     let min = Point3::new(
         -g.block_half_m[0].max(g.half_length_m) - margin,
-        -g.block_half_m[1].max(g.outer_radius_m) - margin,
-        g.block_bottom_z_m.min(-g.outer_radius_m) - margin,
+        -g.block_half_m[1].max(g.outer_radius_m + sag) - margin,
+        g.block_bottom_z_m.min(-g.outer_radius_m - sag) - margin,
     );
-    let max_z = tumor_top.max(0.0).max(g.block_top_z_m) + 0.002 + margin;
+    let max_z = tumor_top.max(sag).max(g.block_top_z_m) + 0.002 + margin;
     let dims = [
         ((-min.x * 2.0) / s).ceil() as usize,
         ((-min.y * 2.0) / s).ceil() as usize,
@@ -209,6 +266,10 @@ pub fn random_config(seed: u64) -> TissueConfig {
         inner_radius_m: inner,
         wall_thickness_m: rng.random_range(0.0014..0.0017),
         hole_radius_m: inner * rng.random_range(0.55..0.80),
+        ring_period_m: 0.0,
+        ring_relief_m: 0.0,
+        ring_phase_m: 0.0,
+        bend_per_m: [0.0; 2],
     };
     let lobes = rng.random_range(0..=5u32);
     let tumor = TumorConfig {
@@ -246,7 +307,9 @@ mod tests {
         cfg.tumor.offset_y_m = y0;
         cfg.validate("test").unwrap();
         let g = Geometry::of(&cfg);
-        assert!(g.in_hole(0.0, y0) && !g.in_hole(0.0, -y0));
+        let h = cfg.trachea.hole_radius_m;
+        assert!(g.in_hole(0.0, y0) && g.in_hole(0.0, y0 - 0.99 * h));
+        assert!(!g.in_hole(0.0, y0 - 1.01 * h) && !g.in_hole(0.0, y0 + 1.01 * h));
         let root = g.tumor_root();
         assert!((root.y - y0).abs() < 1e-15);
         // On the lumen floor under the hole's centre.
@@ -256,5 +319,41 @@ mod tests {
         cfg.tumor.offset_y_m = r - cfg.trachea.hole_radius_m + 1e-4;
         let e = cfg.validate("test").unwrap_err().to_string();
         assert!(e.contains("tissue.tumor.offset_y_m"), "{e}");
+    }
+
+    #[test]
+    fn rings_and_a_bend_move_the_lumen_surface() {
+        let mut cfg = random_config(6);
+        let r = cfg.trachea.inner_radius_m;
+        let t = &mut cfg.trachea;
+        (t.ring_period_m, t.ring_relief_m, t.ring_phase_m) = (0.004, 0.0004, 0.001);
+        t.bend_per_m = [0.0, 2.0];
+        cfg.validate("test").unwrap();
+        let g = Geometry::of(&cfg);
+        // A crest at the phase, a trough half a period on; the wall keeps its thickness.
+        assert!((g.lumen_radius_at(0.001) - (r - 0.0004)).abs() < 1e-15);
+        assert!((g.lumen_radius_at(0.003) - r).abs() < 1e-15);
+        // The floor under the axis: raised by the bend (κx²/2) and by a crest's relief.
+        let x = 0.021; // a crest: 0.001 + 5 periods
+        let floor = g.trachea_surface_z(x, 0.0).unwrap();
+        assert!((floor - (0.5 * 2.0 * x * x - (r - 0.0004))).abs() < 1e-12);
+        let goal = g.goal_surface_z(x, 0.0, 0.001).unwrap();
+        assert!((goal - floor - 0.001).abs() < 1e-12);
+        // Voxel labels follow: just inside the surface is air, just outside is wall.
+        let p = |dz: f64| Point3::new(x, 0.0, floor + dz);
+        assert_eq!(g.static_material(&p(1e-5)), Material::Air);
+        assert_eq!(g.static_material(&p(-1e-5)), Material::Trachea);
+        assert_eq!(
+            g.static_material(&p(-g.wall_thickness_m() + 1e-5)),
+            Material::Trachea
+        );
+        // Relief without a period, or a kink, is refused with the field.
+        cfg.trachea.ring_period_m = 0.0;
+        let e = cfg.validate("test").unwrap_err().to_string();
+        assert!(e.contains("tissue.trachea.ring_period_m"), "{e}");
+        cfg.trachea.ring_period_m = 0.004;
+        cfg.trachea.bend_per_m = [40.0, 0.0];
+        let e = cfg.validate("test").unwrap_err().to_string();
+        assert!(e.contains("tissue.trachea.bend_per_m[0]"), "{e}");
     }
 }

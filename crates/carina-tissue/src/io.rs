@@ -164,7 +164,11 @@ impl TissueModel {
             t.inner_radius_m,
             t.wall_thickness_m,
             t.hole_radius_m,
+            t.ring_period_m,
+            t.ring_relief_m,
+            t.ring_phase_m,
         ]);
+        w.f64s(&t.bend_per_m);
         let u = &c.tumor;
         w.f64s(&[u.diameter_m, u.height_m, u.eccentricity]);
         w.u32(u.lobes);
@@ -264,6 +268,10 @@ impl TissueModel {
             inner_radius_m: r.f64()?,
             wall_thickness_m: r.f64()?,
             hole_radius_m: r.f64()?,
+            ring_period_m: r.f64()?,
+            ring_relief_m: r.f64()?,
+            ring_phase_m: r.f64()?,
+            bend_per_m: [r.f64()?, r.f64()?],
         };
         let tumor = TumorConfig {
             diameter_m: r.f64()?,

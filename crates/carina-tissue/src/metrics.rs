@@ -242,9 +242,9 @@ impl TissueModel {
     fn wall_check(&self) -> WallCheck {
         let g = &self.geometry;
         let s = self.grid.voxel_size_m();
-        let (r, t) = (g.inner_radius_m, g.outer_radius_m - g.inner_radius_m);
+        let t = g.wall_thickness_m();
         let samples = ((t / (s / 2.0)).ceil() as usize).max(2);
-        let dphi = s / r;
+        let dphi = s / g.inner_radius_m;
         let nphi = ((std::f64::consts::PI - 2.0 * dphi) / dphi).floor() as usize;
         let nxl = ((2.0 * g.half_length_m - 2.0 * s) / s).floor() as usize;
         let hole2 = (g.hole_radius_m + s).powi(2);
@@ -255,20 +255,23 @@ impl TissueModel {
         };
         for ix in 0..=nxl {
             let x = -g.half_length_m + s + ix as f64 * s;
+            // Radial lines from the axis at `x`, through the wall there.
+            let (yc, zc) = g.axis_at(x);
+            let r = g.lumen_radius_at(x);
             for ip in 0..=nphi {
                 let phi = -std::f64::consts::FRAC_PI_2 + dphi + ip as f64 * dphi;
                 let (sy, cz) = (phi.sin(), -phi.cos());
                 let y0 = g.hole_center_y_m;
                 let near_hole = [r, r + t]
                     .iter()
-                    .any(|rho| x * x + (rho * sy - y0).powi(2) < hole2);
+                    .any(|rho| x * x + (yc + rho * sy - y0).powi(2) < hole2);
                 if near_hole {
                     continue;
                 }
                 let (mut wall, mut kept) = (0usize, 0usize);
                 for q in 0..samples {
                     let rho = r + (q as f64 + 0.5) * t / samples as f64;
-                    let p = Point3::new(x, rho * sy, rho * cz);
+                    let p = Point3::new(x, yc + rho * sy, zc + rho * cz);
                     let v = self
                         .grid
                         .index_of_point(&p)
@@ -301,7 +304,6 @@ impl TissueModel {
         let g = &self.geometry;
         let grid = &self.grid;
         let [nx, ny, nz] = grid.dims();
-        let r2 = g.inner_radius_m.powi(2);
         let flap = self.flap.as_ref().filter(|_| !self.flap_detached());
         let foff = flap.map(|f| lattice_offset(grid, &f.grid));
         let mut out = Lumen {
@@ -315,10 +317,14 @@ impl TissueModel {
                 continue;
             }
             let (mut total, mut free_now, mut free_pre) = (0u64, 0u64, 0u64);
+            // The half-disc of this cross-section: under the axis, inside the lumen radius.
+            let (yc, zc) = g.axis_at(x);
+            let r2 = g.lumen_radius_at(x).powi(2);
             for k in 0..nz {
                 for j in 0..ny {
                     let p = grid.center_of(i, j, k);
-                    if p.z >= 0.0 || p.y * p.y + p.z * p.z >= r2 {
+                    let (dy, dz) = (p.y - yc, p.z - zc);
+                    if dz >= 0.0 || dy * dy + dz * dz >= r2 {
                         continue;
                     }
                     total += 1;

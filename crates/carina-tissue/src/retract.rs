@@ -48,6 +48,31 @@ pub struct RetractReport {
     pub flap_detached: bool,
 }
 
+/// Peel angle per metre of gripper retraction is 1 / (hinge-to-grip distance), at least this
+/// lever (m).
+pub const MIN_PEEL_LEVER_M: f64 = 0.002;
+
+impl RetractSpec {
+    /// The peel of a gripper holding the tissue at `grip_in_trachea` whose stage has retracted
+    /// `stage_m` along the airway, the cut front at `hinge_in_trachea`: the hinge line runs
+    /// across the airway through the front, and the flap turns by the retraction over the
+    /// hinge-to-grip distance along the airway (rad, at most π). `None` when the grip is on
+    /// the hinge line.
+    pub fn gripper_peel(
+        hinge_in_trachea: Point3<f64>,
+        grip_in_trachea: Point3<f64>,
+        stage_m: f64,
+    ) -> Option<Self> {
+        let d = Vector3::new(grip_in_trachea.x - hinge_in_trachea.x, 0.0, 0.0);
+        (d.norm() > 1e-9).then(|| Self {
+            hinge_point_in_trachea: hinge_in_trachea,
+            flap_direction_in_trachea: d,
+            peel_angle_rad: (stage_m / d.norm().max(MIN_PEEL_LEVER_M))
+                .clamp(0.0, std::f64::consts::PI),
+        })
+    }
+}
+
 /// The rigid hinge rotation of a retraction, `trachea_from_component`.
 pub fn hinge_pose(spec: &RetractSpec) -> Option<Pose> {
     let s = Vector3::new(

@@ -55,6 +55,22 @@ pub struct TracheaConfig {
     pub wall_thickness_m: f64,
     /// Radius of the central hole the tumor grows through (m).
     pub hole_radius_m: f64,
+    /// Period of the cartilage rings along the airway (m); 0 = a smooth pipe.
+    #[serde(default)]
+    pub ring_period_m: f64,
+    /// How far the rings stand into the lumen, crest to trough (m): the lumen radius at `x` is
+    /// `inner_radius_m − ring_relief_m · ½(1 + cos 2π(x − ring_phase_m) / ring_period_m)` and
+    /// the wall keeps its thickness over them.
+    #[serde(default)]
+    pub ring_relief_m: f64,
+    /// Where along the airway a ring's crest lies (m).
+    #[serde(default)]
+    pub ring_phase_m: f64,
+    /// Curvature of the airway's axis (1/m) toward +y and +z: the axis runs through
+    /// `(x, κ_y x²/2, κ_z x²/2)`, a gentle bend (cross-sections stay at constant `x`, exact to
+    /// second order in `κx`); `[0, 0]` = straight.
+    #[serde(default)]
+    pub bend_per_m: [f64; 2],
 }
 
 /// The tumor: a seeded, lobed, noisy ellipsoid growing from the base into the lumen.
@@ -134,6 +150,47 @@ impl TissueConfig {
                 "tissue.trachea.hole_radius_m",
                 "hole is wider than the lumen (must be < inner_radius_m)",
             ));
+        }
+        non_negative(ctx, "tissue.trachea.ring_relief_m", t.ring_relief_m)?;
+        non_negative(ctx, "tissue.trachea.ring_period_m", t.ring_period_m)?;
+        if !t.ring_phase_m.is_finite() {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.ring_phase_m",
+                "must be finite",
+            ));
+        }
+        if t.ring_relief_m > 0.0 && t.ring_period_m <= 0.0 {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.ring_period_m",
+                "rings with relief need a period > 0",
+            ));
+        }
+        if t.ring_relief_m > 0.002 || t.ring_relief_m >= 0.5 * (t.inner_radius_m - t.hole_radius_m)
+        {
+            return Err(CoreError::invalid(
+                ctx,
+                "tissue.trachea.ring_relief_m",
+                "must be ≤ 2 mm and under half the wall's width beside the hole",
+            ));
+        }
+        for (k, field) in [
+            "tissue.trachea.bend_per_m[0]",
+            "tissue.trachea.bend_per_m[1]",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let kappa = t.bend_per_m[k];
+            // Sag at the pipe's ends: a bend, not a kink.
+            if !kappa.is_finite() || 0.5 * kappa.abs() * (t.length_m / 2.0).powi(2) > 0.005 {
+                return Err(CoreError::invalid(
+                    ctx,
+                    field,
+                    "must be finite and bend the axis by ≤ 5 mm over half the pipe's length",
+                ));
+            }
         }
         let u = &self.tumor;
         positive(ctx, "tissue.tumor.diameter_m", u.diameter_m)?;

@@ -13,8 +13,6 @@ use rapier3d::prelude::ColliderSet;
 
 /// Points sampled along the active electrode to measure how much of it is inside tissue.
 const IMMERSION_SAMPLES: usize = 8;
-/// Peel angle per metre of gripper retraction is 1 / (hinge-to-grip distance), at least this.
-const MIN_PEEL_LEVER_M: f64 = 0.002;
 
 impl SimCell {
     /// Advances physics by one step of `dt_s`: servo set-points from the active trajectories,
@@ -291,15 +289,7 @@ impl SimCell {
         let wft = self.tissue.world_from_trachea();
         let grip_w = self.world_from_gripper_base * Point3::new(-0.03, 0.0, -0.005);
         let grip_t = wft.inverse_transform_point(&grip_w);
-        // The stage pulls along the airway: the hinge line runs across it through the front.
-        let d = Vector3::new(grip_t.x - hinge.x, 0.0, 0.0);
-        let lever = d.norm().max(MIN_PEEL_LEVER_M);
-        let spec = RetractSpec {
-            hinge_point_in_trachea: hinge,
-            flap_direction_in_trachea: d,
-            peel_angle_rad: (next / lever).clamp(0.0, std::f64::consts::PI),
-        };
-        if d.norm() > 1e-9 {
+        if let Some(spec) = RetractSpec::gripper_peel(hinge, grip_t, next) {
             self.tissue
                 .retract(&spec)
                 .map_err(|e| HalError::Backend(SimError::from(e).to_string()))?;

@@ -295,12 +295,18 @@ fn run_scene_inner(
         cuts: scene.planner.cuts,
     };
     let mut captures = CaptureWriter::new(&out, false);
+    let (pristine, trachea_from_world) = backend.with_cell(|c| {
+        (
+            c.tissue().clone(),
+            c.tissue().world_from_trachea().inverse(),
+        )
+    });
     let replay = replay::PlanReplay::new(
-        backend.with_cell(|c| c.tissue().clone()),
+        pristine,
         cfg.cautery,
-        cfg.power_w,
-        cfg.speed_m_per_s,
-        cfg.planner.pitch_rad,
+        (cfg.power_w, cfg.speed_m_per_s, cfg.planner.pitch_rad),
+        trachea_from_world * grip_in_world,
+        cfg.tension_per_cut_m,
     );
     let mut truth = TruthObserver::new(&backend, &camera, goal, cell.world_from_trachea, replay);
     truth.quiet = opts.quiet;

@@ -2,16 +2,17 @@
 //!
 //! A copy of the pre-procedure tissue model is cut along each cycle's planned tip path at the
 //! planned power, speed and tool orientation, with no execution, calibration or perception
-//! error and no retraction; the tumor it removes (in the kerfs, or freed from every anchor by
-//! the bond and tear rules of `carina-tissue`) is counted as the run's removal is
-//! ([`TissueModel::tumor_removed_pct`]). What the plan must leave behind — the tumor within the
+//! error, and after each cut the gripper's planned tension peels the severed tissue back about
+//! the cut front ([`RetractSpec::gripper_peel`], the rule the simulator applies); the tumor it
+//! removes (in the kerfs, or freed from every anchor by the bond and tear rules of
+//! `carina-tissue`) is counted as the run's removal is ([`TissueModel::tumor_removed_pct`]). What the plan must leave behind — the tumor within the
 //! clearance, a stem bonded under the jaws — is then left behind by both figures, and their
 //! difference is what the execution changed.
 
 use carina_core::scene::CauteryConfig;
 use carina_planner::{PlannedPath, trachea_from_tool_rotation};
-use carina_tissue::TissueModel;
-use nalgebra::Vector3;
+use carina_tissue::{RetractSpec, TissueModel};
+use nalgebra::{Point3, Vector3};
 
 /// The copy of the tissue the planned cuts are swept through.
 pub struct PlanReplay {
@@ -21,18 +22,24 @@ pub struct PlanReplay {
     speed_m_per_s: f64,
     /// From the tip toward the handle, in the trachea frame.
     electrode_axis: Vector3<f64>,
+    /// Where the jaws hold the tissue (trachea frame), and how far the stage retracts per cut.
+    grip_in_trachea: Point3<f64>,
+    tension_per_cut_m: f64,
+    /// The stage's retraction so far (m).
+    stage_m: f64,
     paths: usize,
 }
 
 impl PlanReplay {
     /// A replay on `pristine` (the tissue before any cut) of cuts at `power_w` and
-    /// `speed_m_per_s` with the tool pitched by `pitch_rad`.
+    /// `speed_m_per_s` with the tool pitched by `pitch_rad`, the jaws at `grip_in_trachea`
+    /// retracting `tension_per_cut_m` after each cut.
     pub fn new(
         pristine: TissueModel,
         cautery: CauteryConfig,
-        power_w: f64,
-        speed_m_per_s: f64,
-        pitch_rad: f64,
+        (power_w, speed_m_per_s, pitch_rad): (f64, f64, f64),
+        grip_in_trachea: Point3<f64>,
+        tension_per_cut_m: f64,
     ) -> Self {
         Self {
             tissue: pristine,
@@ -40,15 +47,20 @@ impl PlanReplay {
             power_w,
             speed_m_per_s,
             electrode_axis: trachea_from_tool_rotation(pitch_rad) * -Vector3::z(),
+            grip_in_trachea,
+            tension_per_cut_m,
+            stage_m: 0.0,
             paths: 0,
         }
     }
 
-    /// Sweeps one planned path (its tips in the trachea frame, in order).
+    /// Sweeps one planned path (its tips in the trachea frame, in order), then tensions: the
+    /// hinge is the last tip at which the cautery acted on tissue, as in the simulator.
     pub fn cut(&mut self, path: &PlannedPath) -> carina_tissue::Result<()> {
         self.tissue.begin_cut();
+        let mut front = None;
         for w in path.points_in_trachea.windows(2) {
-            self.tissue.ablate_segment(
+            let r = self.tissue.ablate_segment(
                 w[0],
                 w[1],
                 self.electrode_axis,
@@ -56,9 +68,25 @@ impl PlanReplay {
                 self.speed_m_per_s,
                 &self.cautery,
             )?;
+            if r.removed_total_mm3() > 0.0 || r.charred_mm3 > 0.0 {
+                front = Some(w[1]);
+            }
         }
-        self.tissue.flush_ablation();
+        let r = self.tissue.flush_ablation();
+        if r.removed_total_mm3() > 0.0 || r.charred_mm3 > 0.0 {
+            front = path.points_in_trachea.last().copied();
+        }
         self.paths += 1;
+        if self.tension_per_cut_m <= 0.0 {
+            // The workflow does not move the gripper.
+            return Ok(());
+        }
+        self.stage_m += self.tension_per_cut_m;
+        let spec =
+            front.and_then(|h| RetractSpec::gripper_peel(h, self.grip_in_trachea, self.stage_m));
+        if let Some(spec) = spec {
+            self.tissue.retract(&spec)?;
+        }
         Ok(())
     }
 

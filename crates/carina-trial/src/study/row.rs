@@ -28,6 +28,9 @@ pub const COLUMNS: &[&str] = &[
     "pitch_deg",
     "shift_x_mm",
     "tumor_offset_y_mm",
+    "ring_period_mm",
+    "ring_relief_mm",
+    "bend_per_m",
     "completed",
     "ended",
     "faulted",
@@ -152,6 +155,9 @@ impl Row {
             ("pitch_deg", f(p.pitch_deg, 3)),
             ("shift_x_mm", f(p.shift_x_mm, 3)),
             ("tumor_offset_y_mm", f(p.tumor_offset_y_mm, 3)),
+            ("ring_period_mm", f(p.ring_period_mm, 3)),
+            ("ring_relief_mm", f(p.ring_relief_mm, 3)),
+            ("bend_per_m", f(p.bend_per_m, 3)),
         ];
         match run {
             Ok(t) => cells.extend(outcome_cells(t)),

@@ -9,9 +9,10 @@
 //! shifted along the airway by up to ±10 mm. The hole radius and the tumor height keep their
 //! drawn share of the airway radius; the offset is drawn within what keeps the hole 1 mm inside
 //! the lumen's edge (`|offset| + hole radius ≤ airway radius − 1 mm`).
-//!
-//! Not drawn, because the tissue model has no such feature yet: cartilage rings and a bend of
-//! the airway.
+//! The trachea is not a perfect half-pipe: cartilage rings of 3–5 mm period and 0.2–0.5 mm
+//! relief (a random phase along the airway), and a gentle bend of the axis, curvature up to
+//! 3 /m (a bend radius of 333 mm or more: at most ≈ 2 mm off straight at the pipe's ends) in a
+//! random direction across the airway.
 
 use carina_core::scene::TissueConfig;
 use rand::{Rng, SeedableRng};
@@ -31,16 +32,26 @@ pub struct StudyRanges {
     pub max_shift_m: f64,
     /// Largest offset of the tumor from the airway axis (m), either way.
     pub max_offset_y_m: f64,
+    /// Cartilage ring period (m).
+    pub ring_period_m: [f64; 2],
+    /// Ring relief, crest to trough (m).
+    pub ring_relief_m: [f64; 2],
+    /// Largest curvature of the airway's axis (1/m).
+    pub max_bend_per_m: f64,
 }
 
 /// The ranges: radius 8–12 mm, wall 1.2–2.5 mm, tilt ≤ 10°, shift ≤ ±10 mm, tumor
-/// off the axis by ≤ ±4 mm.
+/// off the axis by ≤ ±4 mm, rings of 3–5 mm period and 0.2–0.5 mm relief, a bend of curvature
+/// ≤ 3 /m.
 pub const RANGES: StudyRanges = StudyRanges {
     inner_radius_m: [0.008, 0.012],
     wall_thickness_m: [0.0012, 0.0025],
     max_tilt_rad: 10.0 * std::f64::consts::PI / 180.0,
     max_shift_m: 0.010,
     max_offset_y_m: 0.004,
+    ring_period_m: [0.003, 0.005],
+    ring_relief_m: [0.0002, 0.0005],
+    max_bend_per_m: 3.0,
 };
 
 /// How far inside the lumen's edge an off-axis hole stays (m).
@@ -93,6 +104,15 @@ pub fn random_tissue_in(seed: u64, ranges: &StudyRanges) -> TissueConfig {
     } else {
         0.0
     };
+    let t = &mut cfg.trachea;
+    t.ring_period_m = rng.random_range(ranges.ring_period_m[0]..ranges.ring_period_m[1]);
+    t.ring_relief_m = rng.random_range(ranges.ring_relief_m[0]..ranges.ring_relief_m[1]);
+    // A random phase: where along the airway the crests fall, relative to the hole.
+    let ring_shift = rng.random_range(0.0..t.ring_period_m);
+    let kappa = rng.random_range(0.0..ranges.max_bend_per_m);
+    let toward = rng.random_range(0.0..std::f64::consts::TAU);
+    t.bend_per_m = [kappa * toward.cos(), kappa * toward.sin()];
+    t.ring_phase_m = ring_shift;
     cfg
 }
 
@@ -127,6 +147,12 @@ pub struct Params {
     pub shift_x_mm: f64,
     /// Offset of the tumor from the airway axis (mm).
     pub tumor_offset_y_mm: f64,
+    /// Cartilage ring period (mm; 0 = smooth).
+    pub ring_period_mm: f64,
+    /// Ring relief, crest to trough (mm).
+    pub ring_relief_mm: f64,
+    /// Curvature of the airway's axis (1/m).
+    pub bend_per_m: f64,
 }
 
 impl Params {
@@ -151,6 +177,9 @@ impl Params {
             pitch_deg: pitch.to_degrees(),
             shift_x_mm: cfg.pose.xyz_m[0] * 1e3,
             tumor_offset_y_mm: u.offset_y_m * 1e3,
+            ring_period_mm: t.ring_period_m * 1e3,
+            ring_relief_mm: t.ring_relief_m * 1e3,
+            bend_per_m: t.bend_per_m[0].hypot(t.bend_per_m[1]),
         }
     }
 }
@@ -187,6 +216,9 @@ mod tests {
                 p.tumor_offset_y_mm.abs() + p.hole_radius_mm <= p.inner_radius_mm - 1.0 + 1e-9,
                 "{p:?}"
             );
+            assert!((3.0..5.0).contains(&p.ring_period_mm), "{p:?}");
+            assert!((0.2..0.5).contains(&p.ring_relief_mm), "{p:?}");
+            assert!(p.bend_per_m <= 3.0, "{p:?}");
             tilts.push(p.tilt_deg);
             offsets.push(p.tumor_offset_y_mm.abs());
         }
