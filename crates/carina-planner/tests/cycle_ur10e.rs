@@ -63,19 +63,30 @@ fn cell_and_path() -> (Scene, ArmModel, PlannedPath) {
     (scene, arm, path)
 }
 
-#[test]
-fn cut_follows_the_path_at_speed_from_home_to_home() {
-    let (scene, arm, path) = cell_and_path();
-    let cell = CellModel {
-        arm: &arm,
+/// The model_1 cell as the planner sees it: no tool or gripper shapes, the transits checked
+/// by `arm_solids` against `standing` (unchecked without solids).
+fn cell_model<'a>(
+    scene: &Scene,
+    arm: &'a ArmModel,
+    arm_solids: Option<&'a carina_planner::ArmSolids>,
+    standing: &'a [carina_planner::Solid],
+) -> CellModel<'a> {
+    CellModel {
+        arm,
         world_from_base: scene.robots.ur10e.base.to_pose(),
         world_from_trachea: scene.tissue.pose.to_pose(),
         home_q_rad: scene.robots.ur10e.home_q_rad,
         tool_solids: &[],
         obstacles_in_trachea: &[],
-        arm_solids: None,
-        standing_in_base: &[],
-    };
+        arm_solids,
+        standing_in_base: standing,
+    }
+}
+
+#[test]
+fn cut_follows_the_path_at_speed_from_home_to_home() {
+    let (scene, arm, path) = cell_and_path();
+    let cell = cell_model(&scene, &arm, None, &[]);
     let pitch = scene.planner.pitch_rad;
     let c = plan_cycle(&cell, &path, pitch, SPEED).unwrap();
     let home = cell.home_q_rad;
@@ -147,16 +158,7 @@ fn cut_follows_the_path_at_speed_from_home_to_home() {
 #[test]
 fn an_unreachable_path_is_an_error_not_a_panic() {
     let (scene, arm, mut path) = cell_and_path();
-    let cell = CellModel {
-        arm: &arm,
-        world_from_base: scene.robots.ur10e.base.to_pose(),
-        world_from_trachea: scene.tissue.pose.to_pose(),
-        home_q_rad: scene.robots.ur10e.home_q_rad,
-        tool_solids: &[],
-        obstacles_in_trachea: &[],
-        arm_solids: None,
-        standing_in_base: &[],
-    };
+    let cell = cell_model(&scene, &arm, None, &[]);
     for p in &mut path.points_in_trachea {
         *p += Vector3::new(3.0, 0.0, 0.0);
     }
@@ -204,17 +206,12 @@ fn transits_clear_the_standing_camera_arm_or_go_around_it() {
     let mut standing = standing_ur5(&scene);
     let pitch = scene.planner.pitch_rad;
     let cell = |standing: &[carina_planner::Solid]| {
-        let c = CellModel {
-            arm: &arm,
-            world_from_base: scene.robots.ur10e.base.to_pose(),
-            world_from_trachea: scene.tissue.pose.to_pose(),
-            home_q_rad: scene.robots.ur10e.home_q_rad,
-            tool_solids: &[],
-            obstacles_in_trachea: &[],
-            arm_solids: Some(&solids),
-            standing_in_base: standing,
-        };
-        plan_cycle(&c, &path, pitch, SPEED)
+        plan_cycle(
+            &cell_model(&scene, &arm, Some(&solids), standing),
+            &path,
+            pitch,
+            SPEED,
+        )
     };
     let clear = |t: &Trajectory, standing: &[carina_planner::Solid]| {
         carina_planner::first_arm_collision(

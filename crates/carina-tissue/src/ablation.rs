@@ -41,6 +41,12 @@ impl AblationReport {
         self.removed_tumor_mm3 + self.removed_base_mm3 + self.removed_trachea_mm3
     }
 
+    /// True when the step vaporized or charred tissue: the cautery acted on tissue (the cut
+    /// front the gripper's peel hinges on).
+    pub fn acted_on_tissue(&self) -> bool {
+        self.removed_total_mm3() > 0.0 || self.charred_mm3 > 0.0
+    }
+
     fn add(&mut self, o: &AblationReport) {
         self.removed_tumor_mm3 += o.removed_tumor_mm3;
         self.removed_base_mm3 += o.removed_base_mm3;

@@ -200,7 +200,7 @@ impl SimCell {
         )?;
         // The cut front is where the cautery last acted on tissue (the tip itself runs in the
         // air of its own kerf).
-        if report.removed_total_mm3() > 0.0 || report.charred_mm3 > 0.0 {
+        if report.acted_on_tissue() {
             self.tissue_dirty_since.get_or_insert(self.step);
             self.last_energized_tip_in_trachea = Some(tip_t);
         }
@@ -287,7 +287,8 @@ impl SimCell {
             return Ok(());
         };
         let wft = self.tissue.world_from_trachea();
-        let grip_w = self.world_from_gripper_base * Point3::new(-0.03, 0.0, -0.005);
+        let [gx, gy, gz] = super::GRIP_POINT_IN_GRIPPER_BASE;
+        let grip_w = self.world_from_gripper_base * Point3::new(gx, gy, gz);
         let grip_t = wft.inverse_transform_point(&grip_w);
         if let Some(spec) = RetractSpec::gripper_peel(hinge, grip_t, next) {
             self.tissue

@@ -5,9 +5,10 @@
 //! error, and after each cut the gripper's planned tension peels the severed tissue back about
 //! the cut front ([`RetractSpec::gripper_peel`], the rule the simulator applies); the tumor it
 //! removes (in the kerfs, or freed from every anchor by the bond and tear rules of
-//! `carina-tissue`) is counted as the run's removal is ([`TissueModel::tumor_removed_pct`]). What the plan must leave behind — the tumor within the
-//! clearance, a stem bonded under the jaws — is then left behind by both figures, and their
-//! difference is what the execution changed.
+//! `carina-tissue`) is counted as the run's removal is ([`TissueModel::tumor_removed_pct`]).
+//! What the plan must leave behind — the tumor within the clearance, a stem bonded under the
+//! jaws — is then left behind by both figures, and their difference is what the execution
+//! changed.
 
 use carina_core::scene::CauteryConfig;
 use carina_planner::{PlannedPath, trachea_from_tool_rotation};
@@ -68,15 +69,15 @@ impl PlanReplay {
                 self.speed_m_per_s,
                 &self.cautery,
             )?;
-            if r.removed_total_mm3() > 0.0 || r.charred_mm3 > 0.0 {
+            if r.acted_on_tissue() {
                 front = Some(w[1]);
             }
         }
         let r = self.tissue.flush_ablation();
-        if r.removed_total_mm3() > 0.0 || r.charred_mm3 > 0.0 {
+        self.paths += 1;
+        if r.acted_on_tissue() {
             front = path.points_in_trachea.last().copied();
         }
-        self.paths += 1;
         if self.tension_per_cut_m <= 0.0 {
             // The workflow does not move the gripper.
             return Ok(());
