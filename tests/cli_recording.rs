@@ -101,8 +101,8 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         // the tip over each cut (well over one sample per cut) and its power
         ("world/tool/tip", ">=", 10 * cuts),
         ("metrics/cautery_power_w", ">=", 10 * cuts),
-        // imaging … tension (11 stages), every cycle
-        ("log/stages", ">=", 11 * cuts),
+        // imaging … tension (11 stages) every cycle, and the tool check before the first cut
+        ("log/stages", ">=", 11 * cuts + 1),
         ("log/events", ">=", cuts),
     ]
     .iter()
@@ -112,7 +112,7 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         // nothing re-imaged or re-planned: one of each per cut
         expect.push(format!("world/trachea/paths/planned={cuts}"));
         expect.push(format!("world/camera/image/segmentation={cuts}"));
-        expect.push(format!("log/stages={}", 11 * cuts));
+        expect.push(format!("log/stages={}", 11 * cuts + 1));
     }
     let sim_time_s = s["sim_time_s"].as_f64().unwrap();
     let (ok, out) = verify(&rrd, sim_time_s, &expect);

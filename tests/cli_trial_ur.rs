@@ -105,6 +105,8 @@ pitch_rad = 0.4939
 surface_model = "poly55"
 tension_per_cut_m = 0.003
 scallop_height_m = 0.0005
+# The camera here replays one capture of the tissue with the tool at home: no tool to check.
+tool_check = "off"
 
 [procedure]
 tissue_pose = {{ xyz_m = [0.0, 0.0, 0.0] }}

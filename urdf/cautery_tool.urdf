@@ -9,7 +9,9 @@
 <robot name="cautery_tool">
   <material name="holder_black"><color rgba="0.12 0.12 0.12 1"/></material>
   <material name="steel"><color rgba="0.80 0.80 0.82 1"/></material>
-  <material name="electrode"><color rgba="0.95 0.75 0.30 1"/></material>
+  <!-- The electrode's blue insulating coat: the colour the tool check finds it by (and the
+       camera model's tool albedo). -->
+  <material name="electrode"><color rgba="0.30 0.45 0.80 1"/></material>
 
   <link name="flange"/>
 

@@ -49,6 +49,18 @@ pub struct StudyArgs {
     /// ONNX perception model (default: the shipped one).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Hand-eye translation error drawn into each random model: σ per axis (m).
+    #[arg(long, default_value_t = 0.0, value_name = "M")]
+    pub hand_eye_sigma_m: f64,
+    /// Hand-eye rotation error drawn into each random model: σ per axis (rad).
+    #[arg(long, default_value_t = 0.0, value_name = "RAD")]
+    pub hand_eye_rotation_sigma_rad: f64,
+    /// UR5↔UR10e registration error drawn into each random model: σ per axis (m).
+    #[arg(long, default_value_t = 0.0, value_name = "M")]
+    pub registration_sigma_m: f64,
+    /// Tool bend drawn into each random model: σ (m).
+    #[arg(long, default_value_t = 0.0, value_name = "M")]
+    pub tool_bend_sigma_m: f64,
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -107,9 +119,34 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         cuts: args.cuts,
         perception,
         progress: !args.quiet,
+        errors: study::ErrorSpread {
+            hand_eye_sigma_m: args.hand_eye_sigma_m,
+            hand_eye_rotation_sigma_rad: args.hand_eye_rotation_sigma_rad,
+            registration_sigma_m: args.registration_sigma_m,
+            tool_bend_sigma_m: args.tool_bend_sigma_m,
+        },
     };
     if spec.jobs == 0 {
         bail!("--jobs must be at least 1");
+    }
+    let e = &spec.errors;
+    for (flag, v) in [
+        ("--hand-eye-sigma-m", e.hand_eye_sigma_m),
+        (
+            "--hand-eye-rotation-sigma-rad",
+            e.hand_eye_rotation_sigma_rad,
+        ),
+        ("--registration-sigma-m", e.registration_sigma_m),
+        ("--tool-bend-sigma-m", e.tool_bend_sigma_m),
+    ] {
+        if !(v.is_finite() && (0.0..=0.01).contains(&v)) {
+            bail!("{flag} must be in [0, 0.01] (got {v})");
+        }
+    }
+    if !e.is_zero() && !matches!(spec.source, Source::Random { .. }) {
+        bail!(
+            "the error spreads are drawn into random models; given scenes keep their own [errors]"
+        );
     }
     report(study::run(&spec)?)
 }

@@ -45,4 +45,4 @@ pub use primitives::{Primitive, Shape};
 pub use render::{CameraView, RenderOptions, RenderStats, SyntheticFrame, render};
 pub use sensor::SensorModel;
 pub use voxel::{VoxelAccel, VoxelVolume};
-pub use world::{CellFixtures, RenderScene, cautery_tool, gripper_jaws};
+pub use world::{CellFixtures, RenderScene, cautery_tool, gripper_jaws, tool_from_shapes};

@@ -1,4 +1,5 @@
-//! Analytic objects of the cell: boxes (plate, felt, gripper jaws) and capsules (cautery tool).
+//! Analytic objects of the cell: boxes (plate, felt, gripper jaws), capsules and flat-ended
+//! cylinders (the cautery tool's URDF visuals).
 //!
 //! Rays are `o + t·d` with `d` not normalized (the renderer scales `d` so that `t` is the depth
 //! along the optical axis); intersections return the smallest `t` in `(t_min, t_max)` where the
@@ -19,6 +20,13 @@ pub enum Shape {
     /// A capsule along local z from `-half_length_m` to `+half_length_m`.
     Capsule {
         /// Half length of the axis segment (m).
+        half_length_m: f64,
+        /// Radius (m).
+        radius_m: f64,
+    },
+    /// A flat-ended cylinder along local z from `-half_length_m` to `+half_length_m`.
+    Cylinder {
+        /// Half length (m).
         half_length_m: f64,
         /// Radius (m).
         radius_m: f64,
@@ -81,6 +89,10 @@ impl Primitive {
             Shape::Capsule {
                 half_length_m,
                 radius_m,
+            }
+            | Shape::Cylinder {
+                half_length_m,
+                radius_m,
             } => {
                 half_length_m.is_finite()
                     && half_length_m >= 0.0
@@ -122,6 +134,11 @@ enum Kind {
         b: Vector3<f32>,
         r: f32,
     },
+    Cylinder {
+        a: Vector3<f32>,
+        b: Vector3<f32>,
+        r: f32,
+    },
 }
 
 impl CompiledPrimitive {
@@ -140,13 +157,18 @@ impl CompiledPrimitive {
             Shape::Capsule {
                 half_length_m,
                 radius_m,
+            }
+            | Shape::Cylinder {
+                half_length_m,
+                radius_m,
             } => {
                 let axis = (p.world_from_local.rotation * Vector3::z()) * half_length_m;
                 let c = p.world_from_local.translation.vector;
-                Kind::Capsule {
-                    a: (c - axis).cast(),
-                    b: (c + axis).cast(),
-                    r: radius_m as f32,
+                let (a, b, r) = ((c - axis).cast(), (c + axis).cast(), radius_m as f32);
+                if matches!(p.shape, Shape::Cylinder { .. }) {
+                    Kind::Cylinder { a, b, r }
+                } else {
+                    Kind::Capsule { a, b, r }
                 }
             }
         };
@@ -169,7 +191,7 @@ impl CompiledPrimitive {
     pub(crate) fn world_corners(&self) -> [Point3<f64>; 8] {
         let (center, half): (Vector3<f64>, Vector3<f64>) = match self.kind {
             Kind::Box { half } => (self.center.cast(), half.cast()),
-            Kind::Capsule { a, b, r } => {
+            Kind::Capsule { a, b, r } | Kind::Cylinder { a, b, r } => {
                 let c = (a + b) / 2.0;
                 let h = (b - a).norm() / 2.0 + r;
                 // Local frame of the capsule: z along the axis (the rotation built in `new`).
@@ -222,8 +244,62 @@ impl CompiledPrimitive {
                 Some((t_near, self.world_from_local * n))
             }
             Kind::Capsule { a, b, r } => capsule(o, d, &a, &b, r, t_min, t_max),
+            Kind::Cylinder { a, b, r } => cylinder(o, d, &a, &b, r, t_min, t_max),
         }
     }
+}
+
+/// Entry into the flat-ended cylinder from `a` to `b` (radius `r`): the side where the axial
+/// coordinate of the hit lies between the ends, else the end disc the ray crosses inside the
+/// infinite cylinder.
+#[inline]
+fn cylinder(
+    o: &Vector3<f32>,
+    d: &Vector3<f32>,
+    a: &Vector3<f32>,
+    b: &Vector3<f32>,
+    r: f32,
+    t_min: f32,
+    t_max: f32,
+) -> Option<(f32, Vector3<f32>)> {
+    let ba = b - a;
+    let oc = o - a;
+    let baba = ba.dot(&ba);
+    let bard = ba.dot(d);
+    let baoc = ba.dot(&oc);
+    let k2 = baba * d.dot(d) - bard * bard;
+    let k1 = baba * oc.dot(d) - baoc * bard;
+    let k0 = baba * oc.dot(&oc) - baoc * baoc - r * r * baba;
+    let h = k1 * k1 - k2 * k0;
+    if h < 0.0 || baba <= 0.0 {
+        return None;
+    }
+    let h = h.sqrt();
+    if k2 > 1e-12 {
+        let t = (-k1 - h) / k2;
+        let y = baoc + t * bard;
+        if y > 0.0 && y < baba {
+            return (t > t_min && t < t_max).then(|| (t, (oc + d * t - ba * (y / baba)) / r));
+        }
+        // The side entry lies beyond an end: the ray may come in through that end's disc.
+        if bard.abs() > 1e-12 {
+            let cap = if y <= 0.0 { 0.0 } else { baba };
+            let tc = (cap - baoc) / bard;
+            if (k1 + k2 * tc).abs() < h && tc > t_min && tc < t_max {
+                let n = ba / baba.sqrt();
+                return Some((tc, if y <= 0.0 { -n } else { n }));
+            }
+        }
+        return None;
+    }
+    // Along the axis: only the end discs.
+    if bard.abs() <= 1e-12 || k0 > 0.0 {
+        return None;
+    }
+    let cap = if bard > 0.0 { 0.0 } else { baba };
+    let tc = (cap - baoc) / bard;
+    let n = ba / baba.sqrt();
+    (tc > t_min && tc < t_max).then(|| (tc, if bard > 0.0 { -n } else { n }))
 }
 
 #[inline]
@@ -326,5 +402,49 @@ mod tests {
             )
             .unwrap();
         assert!((tc - 0.39).abs() < 1e-5, "{tc}");
+    }
+
+    #[test]
+    fn cylinder_hits_its_side_and_its_flat_ends() {
+        let c = CompiledPrimitive::new(&Primitive {
+            world_from_local: Pose::translation(0.0, 0.0, 0.1),
+            shape: Shape::Cylinder {
+                half_length_m: 0.05,
+                radius_m: 0.01,
+            },
+            surface: Surface::Tool,
+        });
+        let down = Vector3::new(0.0, 0.0, -1.0);
+        // Straight down the axis: the top disc at z = 0.15, normal +z.
+        let (t, n) = c
+            .intersect(&Vector3::new(0.003, 0.0, 0.5), &down, 0.0, 10.0)
+            .unwrap();
+        assert!(
+            (t - 0.35).abs() < 1e-5 && (n.z - 1.0).abs() < 1e-3,
+            "{t} {n}"
+        );
+        // From the side: the wall at x = 0.01.
+        let side = Vector3::new(-1.0, 0.0, 0.0);
+        let (t, n) = c
+            .intersect(&Vector3::new(0.5, 0.0, 0.12), &side, 0.0, 10.0)
+            .unwrap();
+        assert!(
+            (t - 0.49).abs() < 1e-5 && (n.x - 1.0).abs() < 1e-3,
+            "{t} {n}"
+        );
+        // Beyond the flat end, where a capsule's round cap would still be hit.
+        assert!(
+            c.intersect(&Vector3::new(0.5, 0.0, 0.155), &side, 0.0, 10.0)
+                .is_none()
+        );
+        // Slanted into the bottom disc (z = 0.05).
+        let d = Vector3::new(-0.1, 0.0, 1.0);
+        let (t, n) = c
+            .intersect(&Vector3::new(0.005, 0.0, 0.0), &d, 0.0, 10.0)
+            .unwrap();
+        assert!(
+            (t - 0.05).abs() < 1e-5 && (n.z + 1.0).abs() < 1e-3,
+            "{t} {n}"
+        );
     }
 }

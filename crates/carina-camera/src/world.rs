@@ -273,3 +273,38 @@ pub fn cautery_tool(tip_m: Point3<f64>, toward_handle: Vector3<f64>) -> [Primiti
         Primitive::capsule_between(e_end + u * 0.005, e_end + u * 0.105, 0.005, Surface::Tool),
     ]
 }
+
+/// The cautery tool as its URDF draws it: every visual primitive (`tcp_from_shape`,
+/// [`carina_kinematics::tool_visual_shapes`]) placed by `world_from_tcp`, with the tool's
+/// look. Cylinders keep their flat ends; spheres are zero-length capsules.
+pub fn tool_from_shapes(
+    world_from_tcp: &Pose,
+    tcp_shapes: &[carina_kinematics::LinkShape],
+) -> Vec<Primitive> {
+    use crate::primitives::Shape;
+    use carina_kinematics::UrdfShape;
+    tcp_shapes
+        .iter()
+        .map(|s| {
+            let world_from_local = world_from_tcp * s.pose;
+            let shape = match s.shape {
+                UrdfShape::Box { size_m } => Shape::Box {
+                    half_extents_m: size_m.map(|v| v / 2.0),
+                },
+                UrdfShape::Cylinder { radius_m, length_m } => Shape::Cylinder {
+                    half_length_m: length_m / 2.0,
+                    radius_m,
+                },
+                UrdfShape::Sphere { radius_m } => Shape::Capsule {
+                    half_length_m: 0.0,
+                    radius_m,
+                },
+            };
+            Primitive {
+                world_from_local,
+                shape,
+                surface: Surface::Tool,
+            }
+        })
+        .collect()
+}

@@ -27,6 +27,7 @@ pub use error::{HalError, Result};
 pub use interrupt::Interrupt;
 pub use supervisor::{
     CutReview, Decision, DetectionClass, LabeledBox, SegmentationReview, Supervisor,
+    ToolCheckReview,
 };
 pub use terminal::{LineSource, StdinLines, TerminalSupervisor};
 pub use traits::{Arm, Cautery, Clock, Gripper, MotionId, MotionStatus, RgbdCamera};

@@ -4,7 +4,7 @@
 //! error, or three unreadable answers in a row reject, so a closed terminal can never approve a
 //! cut.
 
-use crate::supervisor::{CutReview, Decision, SegmentationReview, Supervisor};
+use crate::supervisor::{CutReview, Decision, SegmentationReview, Supervisor, ToolCheckReview};
 use carina_core::{Box2, DetectionClass, LabeledBox};
 use std::io::{BufRead, Write};
 use std::sync::Mutex;
@@ -127,6 +127,15 @@ impl<R: LineSource, W: Write + Send> TerminalSupervisor<R, W> {
         None
     }
 
+    /// A y/n question (`None`: no answer).
+    fn ask_yes(&self, prompt: &str) -> Option<bool> {
+        self.ask(prompt, |s| match s.to_ascii_lowercase().as_str() {
+            "y" | "yes" => Ok(true),
+            "n" | "no" => Ok(false),
+            _ => Err("answer y or n".into()),
+        })
+    }
+
     fn say(&self, text: &str) {
         let mut io = self.io.lock().unwrap_or_else(|p| p.into_inner());
         let _ = writeln!(io.1, "{text}");
@@ -229,17 +238,24 @@ impl<R: LineSource, W: Write + Send> Supervisor for TerminalSupervisor<R, W> {
             p.power_w,
             p.frame_from_tip.len()
         ));
-        let answer = self.ask(
-            "approve the cut [y], reject and re-image [n]: ",
-            |s| match s.to_ascii_lowercase().as_str() {
-                "y" | "yes" => Ok(true),
-                "n" | "no" => Ok(false),
-                _ => Err("answer y or n".into()),
-            },
-        );
+        let answer = self.ask_yes("approve the cut [y], reject and re-image [n]: ");
         match answer {
             Some(true) => Decision::Approve,
             Some(false) => reject("cut rejected by the supervisor"),
+            None => reject("no answer from the supervisor"),
+        }
+    }
+
+    fn review_tool_check(&self, review: &ToolCheckReview) -> Decision {
+        self.say(&review.describe());
+        if !review.over_limit() {
+            return Decision::Approve;
+        }
+        let answer = self
+            .ask_yes("the offset is over the limit: go on anyway [y], stop the procedure [n]: ");
+        match answer {
+            Some(true) => Decision::Approve,
+            Some(false) => reject("stopped by the supervisor after the tool check"),
             None => reject("no answer from the supervisor"),
         }
     }
@@ -339,5 +355,40 @@ mod tests {
         );
         assert!(matches!(ask("n\n", None).0, Decision::Reject { .. }));
         assert!(matches!(ask("", None).0, Decision::Reject { .. }));
+    }
+
+    #[test]
+    fn a_tool_offset_over_the_limit_needs_a_person() {
+        let review = |mm: f64| ToolCheckReview {
+            cycle: 0,
+            offset_world_m: [mm * 1e-3, 0.0, 0.0],
+            sigma_world_m: [2e-5; 3],
+            points: 500,
+            limit_m: 0.002,
+            correcting: true,
+        };
+        let ask = |answers: &str, mm: f64| {
+            let s = TerminalSupervisor::new(answers.as_bytes(), Vec::new());
+            let d = s.review_tool_check(&review(mm));
+            (d, String::from_utf8(s.io.into_inner().unwrap().1).unwrap())
+        };
+        // Within the limit: shown, not asked.
+        let (d, out) = ask("", 0.8);
+        assert_eq!(d, Decision::Approve);
+        assert!(
+            out.contains("|d| = 0.80 mm") && !out.contains("go on"),
+            "{out}"
+        );
+        // Over it: a person says.
+        assert_eq!(ask("y\n", 5.0).0, Decision::Approve);
+        assert!(matches!(ask("n\n", 5.0).0, Decision::Reject { .. }));
+        assert!(matches!(ask("", 5.0).0, Decision::Reject { .. }));
+        // The default (simulated expert, dummies) stops over the limit.
+        let auto = crate::dummy::ApproveAll;
+        assert!(matches!(
+            auto.review_tool_check(&review(5.0)),
+            Decision::Reject { .. }
+        ));
+        assert_eq!(auto.review_tool_check(&review(1.0)), Decision::Approve);
     }
 }

@@ -43,6 +43,16 @@ pub enum KinematicsError {
         /// The missing link's name.
         link: String,
     },
+    /// A link element has a geometry this crate does not read (a mesh).
+    #[error("{path}: {element}: {message}")]
+    UnsupportedGeometry {
+        /// The file.
+        path: PathBuf,
+        /// The element.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The joints do not form a chain from the base link to the tip link.
     #[error("{path}: {element}: broken kinematic chain: {message}")]
     BrokenChain {

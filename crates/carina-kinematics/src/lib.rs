@@ -24,6 +24,7 @@
 pub mod arm;
 pub mod chain;
 pub mod error;
+pub mod shapes;
 pub mod trajectory;
 pub mod ur_ik;
 pub mod urdf_load;
@@ -32,6 +33,9 @@ mod xml_check;
 pub use arm::{ArmModel, ToolMount};
 pub use chain::{ChainElement, JointKind, JointLimit, SerialChain};
 pub use error::{KinematicsError, Result};
+pub use shapes::{
+    LinkElement, LinkShape, ShapeSet, UrdfShape, link_elements, link_shapes, tool_visual_shapes,
+};
 pub use trajectory::{CartesianLineSpec, cartesian_line, joint_trajectory};
 pub use ur_ik::{UrDh, UrIk};
 pub use urdf_load::{

@@ -14,10 +14,12 @@ mod classmap;
 mod error;
 mod geometry;
 pub mod onnx;
+mod tool;
 
 pub use classmap::{ClassMap, KEEP_FRACTION, MIN_AREA_FRACTION, class_id, class_of};
 pub use error::{PerceptionError, Result};
 pub use geometry::{box_iou, mask_box, mask_iou, mask_minus, masked_cloud};
+pub use tool::{MIN_TOOL_BRIGHTNESS, TOOL_CHROMA_TOLERANCE, tool_color_mask, tool_points};
 
 use carina_core::{DetectionClass, LabeledBox, Mask, PointCloud, RgbdFrame};
 

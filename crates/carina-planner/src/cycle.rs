@@ -43,13 +43,30 @@ pub struct CellModel<'a> {
     /// What stands in the cell while the UR10e moves (the UR5 and its camera), in the UR10e's
     /// base frame as the workflow believes it; empty when the cell does not know it.
     pub standing_in_base: &'a [crate::Solid],
+    /// The electrode as the camera sees it, for the tool check ([`crate::ToolModel`]);
+    /// `None`: the cell cannot check its tool.
+    pub tool_model: Option<&'a crate::ToolModel>,
+    /// What the tool check measured, `world_seen_from_world_believed`: where the camera
+    /// places a tip the cell believes is at a point. Every tip is commanded at the inverse of
+    /// this applied to the plan, so that the tip the camera would see lands on the plan (the
+    /// plan is made in what the camera sees). Identity until a check corrects it.
+    pub seen_from_believed: Pose,
 }
 
 impl CellModel<'_> {
-    /// `ur10e_base_from_tcp` for the tip at `p_in_trachea` with orientation `rot` (trachea frame).
+    /// `ur10e_base_from_tcp` to command for the tip at `p_in_trachea` with orientation `rot`
+    /// (trachea frame), less the tip correction.
     pub fn base_from_tcp(&self, p_in_trachea: &Point3<f64>, rot: &UnitQuaternion<f64>) -> Pose {
         let trachea_from_tcp = Isometry3::from_parts(Translation3::from(p_in_trachea.coords), *rot);
-        self.world_from_base.inverse() * self.world_from_trachea * trachea_from_tcp
+        self.world_from_base.inverse()
+            * self.seen_from_believed.inverse()
+            * self.world_from_trachea
+            * trachea_from_tcp
+    }
+
+    /// [`Self::seen_from_believed`] in the trachea frame.
+    pub fn seen_from_believed_in_trachea(&self) -> Pose {
+        self.world_from_trachea.inverse() * self.seen_from_believed * self.world_from_trachea
     }
 }
 
@@ -192,7 +209,7 @@ const JOINT_GROUPS: [&[usize]; 3] = [&[0], &[1, 2], &[3, 4, 5]];
 /// standing cell: straight in joint space if that clears, else the first of the routes that
 /// move the [`JOINT_GROUPS`] one after another (every order) that clears; refused with the
 /// closest approach when none does.
-fn transit(
+pub(crate) fn transit(
     cell: &CellModel<'_>,
     index: usize,
     stage: &str,

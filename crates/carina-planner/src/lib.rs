@@ -58,6 +58,7 @@ mod lumen;
 mod path;
 mod reach;
 mod tool;
+mod tool_check;
 
 pub use band::{
     CutSchedule, CutTool, FIT_TRUST_SHARE, FitTrust, JAW_CLEARANCE_M, PASS_STEP_M, SIDE_MARGIN_M,
@@ -82,3 +83,7 @@ pub use reach::{
     standing_arm_solids,
 };
 pub use tool::{MIN_TOOL_POINTS, estimate_pitch_rad, trachea_from_tool_rotation};
+pub use tool_check::{
+    MIN_TIP_POINTS, TOOL_CHECK_HOVER_M, TOOL_CHECK_MIN_CLEARANCE_M, TipEstimate, TipView,
+    ToolModel, estimate_tip_offset, hover_tip_in_trachea, plan_tool_check,
+};

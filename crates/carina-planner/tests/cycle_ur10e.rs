@@ -80,6 +80,8 @@ fn cell_model<'a>(
         obstacles_in_trachea: &[],
         arm_solids,
         standing_in_base: standing,
+        tool_model: None,
+        seen_from_believed: carina_core::Pose::identity(),
     }
 }
 

@@ -7,11 +7,10 @@ use crate::cell::SimCell;
 use crate::hal::{SharedCell, lock};
 use carina_camera::{
     CameraView, CellFixtures, RenderOptions, RenderScene, SensorModel, SyntheticFrame,
-    cautery_tool, gripper_jaws, zivid,
+    gripper_jaws, tool_from_shapes, zivid,
 };
 use carina_core::RgbdFrame;
 use carina_hal::{HalError, Result, RgbdCamera};
-use nalgebra::Point3;
 
 /// Opening of the rendered gripper jaws (m), as in `gripper.urdf` (jaws 8 mm apart).
 const JAW_OPENING_M: f64 = 0.008;
@@ -58,8 +57,8 @@ pub fn render_cell(cell: &mut SimCell, threads: usize) -> Result<SyntheticFrame>
             .add_primitive(jaw, &format!("gripper jaw {i}"))
             .map_err(backend)?;
     }
-    let tip: Point3<f64> = cell.tip_world().translation.vector.into();
-    for (i, p) in cautery_tool(tip, cell.electrode_axis_world())
+    // The whole tool where the tip actually is (the injected bend moves the tip frame).
+    for (i, p) in tool_from_shapes(&cell.tip_world(), cell.tool_shapes())
         .into_iter()
         .enumerate()
     {

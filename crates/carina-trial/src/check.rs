@@ -7,6 +7,7 @@
 //! interface and metadata, as checked before ONNX Runtime sees it).
 
 use crate::model_path;
+use carina_core::scene::ToolCheckMode;
 use carina_core::scene::{ArmConfig, Scene};
 use carina_kinematics::{ArmModel, read_robot};
 use carina_perception::onnx::check_model_file;
@@ -107,6 +108,17 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
                 ),
             ));
         }
+    }
+
+    // The electrode the tool check looks for (its visuals and their colour).
+    if scene.planner.tool_check != ToolCheckMode::Off
+        && tool.is_file()
+        && let Err(e) = crate::tool_model(&tool)
+    {
+        problems.push(at(
+            "<the cautery tool, next to the scene's folder> (planner.tool_check)",
+            e.to_string(),
+        ));
     }
 
     // The perception model, as checked before ONNX Runtime sees it.

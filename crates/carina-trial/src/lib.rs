@@ -185,3 +185,17 @@ fn report_of(
         }
     }
 }
+
+/// The electrode the tool check looks for: the tool URDF's visual primitives and the colour of
+/// the one at the tip. An error names the file when it has no coloured visual at the tip.
+pub fn tool_model(tool_urdf: &Path) -> Result<carina_planner::ToolModel> {
+    let shapes = carina_kinematics::tool_visual_shapes(tool_urdf)?;
+    carina_planner::ToolModel::from_shapes(&shapes).ok_or_else(|| {
+        carina_planner::PlannerError::invalid(
+            "tool check",
+            tool_urdf.display().to_string(),
+            "the tool needs a <visual> with a coloured <material> at its tip (the electrode the camera finds)",
+        )
+        .into()
+    })
+}

@@ -103,6 +103,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
 
     // The cell file names no gripper: the cut is checked against nothing but the wall.
     let tool_solids = carina_planner::tool_solids(&proc.tool_urdf)?;
+    let tool_model = crate::tool_model(&proc.tool_urdf)?;
     let model = CellModel {
         arm: &arm,
         world_from_base: cfg.robots.ur10e.base.to_pose(),
@@ -112,6 +113,8 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         obstacles_in_trachea: &[],
         arm_solids: None,
         standing_in_base: &[],
+        tool_model: Some(&tool_model),
+        seen_from_believed: carina_core::Pose::identity(),
     };
     let mut pcfg = ProcedureConfig::from_sections(&planner, &cfg.supervisor, &cfg.cautery);
     pcfg.grip_x_m = proc.grip_x_m;

@@ -5,7 +5,6 @@ use crate::convert::{p3, transform};
 use crate::paths;
 use crate::recorder::Recorder;
 use carina_core::Pose;
-use carina_core::pose::pose_from_xyz_rpy;
 use nalgebra::Point3;
 use re_sdk_types::archetypes::{
     Boxes3D, Cylinders3D, Ellipsoids3D, LineStrips3D, Points3D, Scalars, TransformAxes3D,
@@ -14,26 +13,7 @@ use re_sdk_types::components::FillMode;
 use re_sdk_types::datatypes::Rgba32;
 
 /// A primitive of a link's visual geometry (the URDF primitives; URDF cylinders run along z).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LinkGeometry {
-    /// A box of full side lengths (m).
-    Box {
-        /// Side lengths along x, y, z (m).
-        size_m: [f64; 3],
-    },
-    /// A cylinder along the shape frame's z axis, centred on its origin.
-    Cylinder {
-        /// Radius (m).
-        radius_m: f64,
-        /// Length (m).
-        length_m: f64,
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius (m).
-        radius_m: f64,
-    },
-}
+pub use carina_kinematics::UrdfShape as LinkGeometry;
 
 /// One visual shape of one link.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,48 +34,20 @@ pub const LINK_GREY: [u8; 4] = [170, 175, 185, 255];
 /// The primitive visual shapes of a parsed URDF (mesh visuals are skipped; they are counted in
 /// the second value). Colours come from the visual's material or the robot's named materials.
 pub fn link_shapes_from_urdf(robot: &urdf_rs::Robot) -> (Vec<LinkShape>, usize) {
-    let named = |name: &str| {
-        robot
-            .materials
-            .iter()
-            .find(|m| m.name == name)
-            .and_then(|m| m.color.as_ref())
-            .map(|c| c.rgba.0)
-    };
     let (mut shapes, mut skipped) = (Vec::new(), 0);
-    for link in &robot.links {
-        for v in &link.visual {
-            let geometry = match &v.geometry {
-                urdf_rs::Geometry::Box { size } => LinkGeometry::Box { size_m: size.0 },
-                urdf_rs::Geometry::Cylinder { radius, length } => LinkGeometry::Cylinder {
-                    radius_m: *radius,
-                    length_m: *length,
-                },
-                urdf_rs::Geometry::Sphere { radius } => LinkGeometry::Sphere { radius_m: *radius },
-                _ => {
-                    skipped += 1;
-                    continue;
-                }
-            };
-            let rgba = v
-                .material
-                .as_ref()
-                .and_then(|m| {
-                    m.color
-                        .as_ref()
-                        .map(|c| c.rgba.0)
-                        .or_else(|| named(&m.name))
-                })
-                .map_or(LINK_GREY, |c| {
-                    c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
-                });
-            shapes.push(LinkShape {
-                link: link.name.clone(),
-                link_from_shape: pose_from_xyz_rpy(v.origin.xyz.0, v.origin.rpy.0),
-                geometry,
-                rgba,
-            });
-        }
+    for e in carina_kinematics::link_elements(robot, carina_kinematics::ShapeSet::Visual) {
+        let Some(geometry) = e.shape else {
+            skipped += 1;
+            continue;
+        };
+        shapes.push(LinkShape {
+            link: e.link,
+            link_from_shape: e.link_from_shape,
+            geometry,
+            rgba: e.rgba.map_or(LINK_GREY, |c| {
+                c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
+            }),
+        });
     }
     (shapes, skipped)
 }
@@ -268,6 +220,7 @@ impl Recorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use carina_core::pose::pose_from_xyz_rpy;
 
     #[test]
     fn rate_limit() {

@@ -27,6 +27,8 @@ pub use observer::{
     CaptureWriter, NoObserver, Observer, Observers, Progress, RecordKeeper, panic_message,
 };
 pub use procedure::{Devices, Perception, run};
-pub use record::{CycleRecord, Report};
-pub use report::{CycleTruth, IouSummary, WorkflowSummary, write_cycles_csv, write_json};
+pub use record::{CycleRecord, Report, ToolCheckRecord};
+pub use report::{
+    CycleTruth, IouSummary, ToolCheckSummary, WorkflowSummary, write_cycles_csv, write_json,
+};
 pub use state::{Ended, Stage};

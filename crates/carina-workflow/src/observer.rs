@@ -1,7 +1,7 @@
 //! Hooks through which a caller sees the procedure as it runs (logging, ground-truth checks in
 //! simulation, writing captures). They observe; they cannot change what the workflow decides.
 
-use crate::record::CycleRecord;
+use crate::record::{CycleRecord, ToolCheckRecord};
 use crate::state::Stage;
 use carina_core::io::capture::{CapturePaths, write_capture};
 use carina_core::{LabeledBox, RgbdFrame};
@@ -27,6 +27,9 @@ pub trait Observer {
         _predicted_next: Option<&PlannedPath>,
     ) {
     }
+    /// A tool check measured the tip in `frame`, with the electrode still held where it
+    /// was seen.
+    fn tool_checked(&mut self, _cycle: u32, _frame: &RgbdFrame, _check: &ToolCheckRecord) {}
     /// A cycle ended with its cut made.
     fn cycle_done(&mut self, _record: &CycleRecord) {}
 }
@@ -81,6 +84,11 @@ impl Observer for Observers<'_> {
             .iter_mut()
             .for_each(|o| o.planned(cycle, surface, path, predicted_next));
     }
+    fn tool_checked(&mut self, cycle: u32, frame: &RgbdFrame, check: &ToolCheckRecord) {
+        self.0
+            .iter_mut()
+            .for_each(|o| o.tool_checked(cycle, frame, check));
+    }
     fn cycle_done(&mut self, record: &CycleRecord) {
         self.0.iter_mut().for_each(|o| o.cycle_done(record));
     }
@@ -112,6 +120,8 @@ impl RecordKeeper {
             },
             schedule_x_m: Vec::new(),
             tumor_length_m: None,
+            tip_correction_world_m: [0.0; 3],
+            tip_correction_rotation_rad: [0.0; 3],
         }
     }
 }

@@ -37,8 +37,11 @@ pub struct CycleRecord {
     pub self_supervision_rmse_m: Option<f64>,
     /// The RMSE was at or above the supervisor's threshold.
     pub self_supervision_flagged: bool,
+
     /// Time the cautery was on (s, backend clock).
     pub energized_s: f64,
+    /// The tool check of this cycle, when one ran.
+    pub tool_check: Option<ToolCheckRecord>,
     /// Backend-clock time spent in each stage (s); deterministic in simulation.
     pub stage_clock_s: BTreeMap<Stage, f64>,
     /// Wall-clock time spent in each stage (s); varies with the machine.
@@ -49,6 +52,36 @@ impl CycleRecord {
     /// Supervisor interventions in this cycle: drawn boxes and rejections.
     pub fn interventions(&self) -> u32 {
         self.rejections + u32::from(self.boxes_from_supervisor)
+    }
+}
+
+/// What one tool check measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct ToolCheckRecord {
+    /// Where the tip was held (trachea frame, as commanded before any correction, m).
+    pub hover_tip_in_trachea_m: [f64; 3],
+    /// Seen minus believed tip position (world, m): what the correction so far left.
+    pub offset_world_m: [f64; 3],
+    /// One standard deviation of each component (m).
+    pub sigma_world_m: [f64; 3],
+    /// Rotation of the tool as seen about the believed tip (rotation vector, world, rad).
+    pub rotation_world_rad: [f64; 3],
+    /// Tool points fitted.
+    pub points: usize,
+    /// RMS distance of the points to the fitted tool (m).
+    pub fit_rms_m: f64,
+    /// The offset was added to the tip correction.
+    pub applied: bool,
+}
+
+impl ToolCheckRecord {
+    /// Length of the measured offset (m).
+    pub fn offset_norm_m(&self) -> f64 {
+        self.offset_world_m
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
     }
 }
 
@@ -65,6 +98,11 @@ pub struct Report {
     pub schedule_x_m: Vec<f64>,
     /// Tumor length along the airway measured in cycle 0 (m).
     pub tumor_length_m: Option<f64>,
+    /// The correction the last cuts were commanded with (the last applied tool check): the
+    /// tip offset (world, m) ...
+    pub tip_correction_world_m: [f64; 3],
+    /// ... and the tool's rotation about the tip (rotation vector, rad).
+    pub tip_correction_rotation_rad: [f64; 3],
 }
 
 impl Report {

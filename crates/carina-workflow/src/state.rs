@@ -14,6 +14,8 @@ pub enum Stage {
     SegmentationReview,
     /// Box-prompted masks → masked depth → trachea and tumor clouds.
     Segmentation,
+    /// The electrode held over the tumor, imaged, and its tip offset measured.
+    ToolCheck,
     /// z = P(x, y) fitted to the trachea cloud.
     SurfaceFit,
     /// Cut path i and the prediction of path i + 1; the self-supervision RMSE.
@@ -32,11 +34,12 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in order.
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Imaging,
         Stage::Detection,
         Stage::SegmentationReview,
         Stage::Segmentation,
+        Stage::ToolCheck,
         Stage::SurfaceFit,
         Stage::Planning,
         Stage::CutReview,
@@ -53,6 +56,7 @@ impl Stage {
             Stage::Detection => "detection",
             Stage::SegmentationReview => "segmentation_review",
             Stage::Segmentation => "segmentation",
+            Stage::ToolCheck => "tool_check",
             Stage::SurfaceFit => "surface_fit",
             Stage::Planning => "planning",
             Stage::CutReview => "cut_review",
@@ -65,7 +69,10 @@ impl Stage {
 
     /// True for the stages in which the arm moves (a fault there stops arm and cautery).
     pub fn moves(self) -> bool {
-        matches!(self, Stage::ReachIn | Stage::Resect | Stage::Retract)
+        matches!(
+            self,
+            Stage::ToolCheck | Stage::ReachIn | Stage::Resect | Stage::Retract
+        )
     }
 }
 

@@ -3,7 +3,7 @@
 //! mechanics, not a model), the real UR10e kinematics and planner.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use carina_core::scene::{PlannerConfig, SupervisorConfig};
+use carina_core::scene::{PlannerConfig, SupervisorConfig, ToolCheckMode};
 use carina_core::{
     Box2, CameraIntrinsics, DetectionClass, JointLimits, LabeledBox, Mask, Pose, RgbdFrame,
     Trajectory,
@@ -274,8 +274,10 @@ fn rig(cuts: u32, fault: Option<(usize, usize)>, max_retraction_m: f64) -> Rig {
             polls: AtomicUsize::new(0),
         }),
     };
+    // The rendered frames here are the tissue alone (no tool in view): no tool check.
     let planner = PlannerConfig {
         cuts,
+        tool_check: ToolCheckMode::Off,
         ..PlannerConfig::default()
     };
     Rig {
@@ -323,6 +325,8 @@ fn go_until(
         obstacles_in_trachea: &[],
         arm_solids: None,
         standing_in_base: &[],
+        tool_model: None,
+        seen_from_believed: carina_core::Pose::identity(),
     };
     let dev = Devices {
         arm: rig.arm.as_ref(),
@@ -351,6 +355,30 @@ fn camera_of(frames: &[(RgbdFrame, Vec<u8>)]) -> SequenceCamera {
         frames: frames.iter().map(|f| f.0.clone()).collect(),
         next: AtomicUsize::new(0),
     }
+}
+
+#[test]
+fn a_tool_check_without_a_tool_model_faults_before_the_arm_moves_to_cut() {
+    let frames = vec![scene(true)];
+    let perception = LabelPerception {
+        frames: frames.clone(),
+    };
+    let mut r = rig(3, None, 0.03);
+    r.cfg.planner.tool_check = ToolCheckMode::FirstCycle;
+    let report = go(&r, &camera_of(&frames), &ApproveAll, &perception);
+    match &report.ended {
+        Ended::Faulted {
+            cycle,
+            stage,
+            error,
+        } => {
+            assert_eq!((*cycle, *stage), (0, Stage::ToolCheck));
+            assert!(error.contains("planner.tool_check"), "{error}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(report.cycles.is_empty());
+    assert!(r.cautery.log.lock().unwrap().iter().all(|p| *p == 0.0));
 }
 
 #[test]

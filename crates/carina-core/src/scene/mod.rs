@@ -17,6 +17,7 @@ pub use cell::{
 };
 pub use procedure::{
     CauteryConfig, InjectedErrors, PlannerConfig, PoseError, SupervisorConfig, SupervisorPolicy,
+    ToolCheckMode,
 };
 pub use tissue::{
     BaseBlockConfig, DEFAULT_TENSILE_STRENGTH_PA, TissueConfig, TracheaConfig, TumorConfig,

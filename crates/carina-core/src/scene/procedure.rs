@@ -99,6 +99,24 @@ pub struct PlannerConfig {
     /// pass spacing `2·√(2·r_k·h − h²)`. The ridges are tumor the cut leaves above the goal, so
     /// the default (0.1 mm) keeps them an order of magnitude under the paper's 1 mm clearance.
     pub scallop_height_m: f64,
+    /// When the workflow images the electrode to measure where its tip really is.
+    pub tool_check: ToolCheckMode,
+    /// Correct every following path by the offset the tool check measured (`false`: measure
+    /// and report only, to see what the errors do uncorrected).
+    pub tool_correction: bool,
+}
+
+/// When the tool check runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolCheckMode {
+    /// Never (the plan trusts the calibration and the tool as built).
+    Off,
+    /// Once, before the first cut.
+    #[default]
+    FirstCycle,
+    /// Before every cut (each check measures what the correction so far leaves).
+    EveryCycle,
 }
 
 impl Default for PlannerConfig {
@@ -112,6 +130,8 @@ impl Default for PlannerConfig {
             tension_per_cut_m: 0.003,
             tension_force_n: 1.0,
             scallop_height_m: 1e-4,
+            tool_check: ToolCheckMode::FirstCycle,
+            tool_correction: true,
         }
     }
 }
@@ -184,6 +204,10 @@ pub struct SupervisorConfig {
     pub detection_score_threshold: f64,
     /// Self-supervision RMSE below which a cut is approved automatically (m).
     pub self_supervision_threshold_m: f64,
+    /// A tool check measuring a tip offset longer than this stops the procedure for a person
+    /// to decide (m): the paper's 1 mm clearance twice over, so that an error the correction
+    /// is not meant for never reaches the tissue unseen.
+    pub tool_offset_limit_m: f64,
 }
 
 impl Default for SupervisorConfig {
@@ -192,6 +216,7 @@ impl Default for SupervisorConfig {
             policy: SupervisorPolicy::Auto,
             detection_score_threshold: 0.70,
             self_supervision_threshold_m: 0.002,
+            tool_offset_limit_m: 0.002,
         }
     }
 }
@@ -210,6 +235,18 @@ impl SupervisorConfig {
             ctx,
             "supervisor.self_supervision_threshold_m",
             self.self_supervision_threshold_m,
+        )?;
+        positive(
+            ctx,
+            "supervisor.tool_offset_limit_m",
+            self.tool_offset_limit_m,
+        )?;
+        at_most(
+            ctx,
+            "supervisor.tool_offset_limit_m",
+            self.tool_offset_limit_m,
+            0.02,
+            "20 mm",
         )
     }
 }

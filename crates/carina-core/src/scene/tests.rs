@@ -112,6 +112,21 @@ fn impossible_dimensions_name_the_field() {
             "surface_model = \"spline\"",
             "planner.surface_model",
         ),
+        (
+            "surface_model = \"poly55\"",
+            "surface_model = \"poly55\"\ntool_check = \"sometimes\"",
+            "tool_check",
+        ),
+        (
+            "detection_score_threshold = 0.70",
+            "detection_score_threshold = 0.70\ntool_offset_limit_m = 0.0",
+            "supervisor.tool_offset_limit_m",
+        ),
+        (
+            "detection_score_threshold = 0.70",
+            "detection_score_threshold = 0.70\ntool_offset_limit_m = 0.5",
+            "supervisor.tool_offset_limit_m",
+        ),
     ];
     for (from, to, field) in cases {
         let text = model_1_text().replace(from, to);
@@ -134,6 +149,12 @@ fn defaults_fill_optional_tables() {
     assert_eq!(s.planner.cuts, 6);
     assert_eq!(s.planner.tension_per_cut_m, 0.003);
     assert_eq!(s.planner.tension_force_n, 1.0);
+    assert_eq!(
+        s.planner.tool_check,
+        crate::scene::ToolCheckMode::FirstCycle
+    );
+    assert!(s.planner.tool_correction);
+    assert_eq!(s.supervisor.tool_offset_limit_m, 0.002);
     assert_eq!(s.tissue.tensile_strength_pa, 0.25e6);
     assert!((s.planner.pitch_rad.to_degrees() - 28.3).abs() < 1e-9);
     assert_eq!(s.tissue.voxel_size_m, 0.00025);

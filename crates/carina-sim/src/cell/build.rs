@@ -94,6 +94,7 @@ impl SimCell {
         let ur5_urdf = scene.resolve(&scene.robots.ur5.urdf);
         let tool_urdf = scene.resolve(Path::new(CAUTERY_URDF));
         let mount_urdf = scene.resolve(&scene.camera.mount_urdf);
+        let tool_shapes = carina_kinematics::tool_visual_shapes(&tool_urdf)?;
         let mut arms = Vec::new();
         for (id, cfg, urdf, tool) in [
             (ArmId::Ur10e, &scene.robots.ur10e, &ur10e_urdf, &tool_urdf),
@@ -219,6 +220,7 @@ impl SimCell {
             gripper_q_m: 0.0,
             world_from_gripper_base,
             jaw_hold_in_gripper_base,
+            tool_shapes,
             tissue,
             plate_top_z_m,
             scene: scene.clone(),

@@ -173,6 +173,8 @@ pub struct SimCell {
     world_from_gripper_base: Pose,
     /// The box between the jaws in the gripper's base frame at stage 0: centre, half extents.
     jaw_hold_in_gripper_base: (Point3<f64>, Vector3<f64>),
+    /// The cautery tool's visual primitives, `tcp_from_shape` (cautery_tool.urdf).
+    tool_shapes: Vec<carina_kinematics::LinkShape>,
     tissue: TissueModel,
     plate_top_z_m: f64,
     scene: carina_core::scene::Scene,
@@ -413,6 +415,11 @@ impl SimCell {
             }),
             tension_force_n: self.scene.planner.tension_force_n,
         }
+    }
+
+    /// The cautery tool's visual primitives posed from the tip (`cautery_tool.urdf`).
+    pub fn tool_shapes(&self) -> &[carina_kinematics::LinkShape] {
+        &self.tool_shapes
     }
 
     /// Electrode axis in the world (from the tip toward the handle) for the UR10e's actual

@@ -126,8 +126,7 @@ impl SimCell {
     /// chain, then the injected tool bending (fixed deflection plus compliance × lateral
     /// load), applied as a translation of the tip perpendicular to the electrode.
     pub fn tip_world(&self) -> Pose {
-        let a = self.arm(ArmId::Ur10e);
-        let nominal = a.world_from_base * a.kin.fk(&to6(&a.q));
+        let nominal = self.nominal_tip_world();
         let x = nominal.rotation * Vector3::x();
         let mut offset = x * self.errors.tool_bend_m;
         if self.errors.tool_compliance_m_per_n > 0.0 {
@@ -135,6 +134,13 @@ impl SimCell {
                 * (self.errors.tool_compliance_m_per_n * self.lateral_load_n);
         }
         Translation3::from(offset) * nominal
+    }
+
+    /// The electrode tip pose in the world by the URDF chain of the actual joints alone (the
+    /// tool as built, no bending).
+    pub fn nominal_tip_world(&self) -> Pose {
+        let a = self.arm(ArmId::Ur10e);
+        a.world_from_base * a.kin.fk(&to6(&a.q))
     }
 
     /// Direction the drag bends the tip: against the tip velocity, perpendicular to the

@@ -9,7 +9,7 @@ pub mod record;
 pub mod replay;
 pub mod truth;
 
-use crate::{PerceptionChoice, Result, TrialOptions, TrialOutcome, create_out};
+use crate::{PerceptionChoice, Result, TrialOptions, TrialOutcome, create_out, tool_model};
 use carina_core::scene::{Scene, SupervisorPolicy};
 use carina_hal::{Supervisor, TerminalSupervisor};
 use carina_planner::CellModel;
@@ -254,6 +254,7 @@ fn run_scene_inner(
         &scene.robots.ur5.home_q_rad,
         &(calib.world_from_ur10e_base.inverse() * calib.world_from_ur5_base),
     )?;
+    let tool_model = tool_model(&scene.resolve(Path::new(CAUTERY_URDF)))?;
     let cell = CellModel {
         arm: &arm,
         world_from_base: calib.world_from_ur10e_base,
@@ -264,6 +265,8 @@ fn run_scene_inner(
         obstacles_in_trachea: &obstacles,
         arm_solids: Some(&arm_solids),
         standing_in_base: &standing,
+        tool_model: Some(&tool_model),
+        seen_from_believed: carina_core::Pose::identity(),
     };
     let mut cfg = ProcedureConfig::from_sections(&scene.planner, &scene.supervisor, &scene.cautery);
     // Where the jaws were clamped: a cell fact, like the tissue pose.

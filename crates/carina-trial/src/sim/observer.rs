@@ -4,14 +4,14 @@
 
 use super::replay::PlanReplay;
 use super::truth::{LabeledCamera, heights_above_goal_m};
-use carina_core::{DetectionClass, LabeledBox};
+use carina_core::{DetectionClass, LabeledBox, RgbdFrame};
 use carina_perception::{Segmentation, box_iou, mask_iou};
 use carina_planner::PlannedPath;
 use carina_sim::SimBackend;
 use carina_surface::FittedSurface;
 use carina_tissue::CutGoal;
-use carina_workflow::{CycleRecord, CycleTruth, Observer, Stage};
-use nalgebra::Point3;
+use carina_workflow::{CycleRecord, CycleTruth, Observer, Stage, ToolCheckRecord};
+use nalgebra::{Point3, Vector3};
 
 /// Distance from `p` to the polyline `path` (m).
 pub fn distance_to_polyline(p: &Point3<f64>, path: &[Point3<f64>]) -> f64 {
@@ -31,7 +31,7 @@ pub struct TruthObserver<'a> {
     camera: &'a LabeledCamera,
     goal: CutGoal,
     world_from_trachea: carina_core::Pose,
-    /// The path being executed, in the world frame.
+    /// The path being executed where the plan means it on the true tissue, in the world frame.
     path_in_world: Vec<Point3<f64>>,
     /// The planned cuts, executed exactly on a copy of the true tissue.
     replay: PlanReplay,
@@ -43,6 +43,9 @@ pub struct TruthObserver<'a> {
     pub truths: Vec<CycleTruth>,
     /// Print nothing (the removal so far is printed after each cycle otherwise).
     pub quiet: bool,
+    /// `trachea_true_from_trachea_seen`: where a point the camera places in the plan's frame
+    /// truly is (the estimated calibration's error, known here, never to the workflow).
+    true_from_seen: carina_core::Pose,
 }
 
 impl<'a> TruthObserver<'a> {
@@ -67,6 +70,12 @@ impl<'a> TruthObserver<'a> {
             replay_error: None,
             truths: Vec::new(),
             quiet: false,
+            true_from_seen: {
+                let w = backend.with_cell(|c| {
+                    c.actual_world_from_camera() * c.estimated_world_from_camera().inverse()
+                });
+                world_from_trachea.inverse() * w * world_from_trachea
+            },
         }
     }
 
@@ -151,9 +160,9 @@ impl Observer for TruthObserver<'_> {
         self.path_in_world = path
             .points_in_trachea
             .iter()
-            .map(|p| self.world_from_trachea * p)
+            .map(|p| self.world_from_trachea * (self.true_from_seen * p))
             .collect();
-        // The planned path against the true surface + offset.
+        // The planned path, on the true tissue, against the true surface + offset.
         let (lo, hi) =
             heights_above_goal_m(self.backend, self.path_in_world.iter(), self.goal.offset_m)
                 .into_iter()
@@ -166,11 +175,34 @@ impl Observer for TruthObserver<'_> {
         t.path_above_goal_mm = hi.is_finite().then_some(hi * 1e3);
     }
 
+    fn tool_checked(&mut self, cycle: u32, _frame: &RgbdFrame, check: &ToolCheckRecord) {
+        // Where the camera, through the estimated calibration, would place the true tip, less
+        // where the tool as built puts it: the offset a perfect measurement returns.
+        let truth = self.backend.with_cell(|c| {
+            let tip = c.tip_world().translation.vector;
+            let world_est_from_world =
+                c.estimated_world_from_camera() * c.actual_world_from_camera().inverse();
+            world_est_from_world * Point3::from(tip)
+                - Point3::from(c.nominal_tip_world().translation.vector)
+        });
+        let t = self.truth(cycle);
+        t.tool_offset_true_mm = Some((truth * 1e3).into());
+        t.tool_offset_error_mm =
+            (check.points > 0).then(|| (Vector3::from(check.offset_world_m) - truth).norm() * 1e3);
+    }
+
     fn cycle_done(&mut self, record: &CycleRecord) {
         let goal = self.goal;
-        if let Some(path) = self.pending.take()
+        // The replay cuts the plan where it means to cut on the true tissue.
+        let true_from_seen = self.true_from_seen;
+        if let Some(mut path) = self.pending.take()
             && self.replay_error.is_none()
-            && let Err(e) = self.replay.cut(&path)
+            && let Err(e) = {
+                for p in &mut path.points_in_trachea {
+                    *p = true_from_seen * *p;
+                }
+                self.replay.cut(&path)
+            }
         {
             self.replay_error = Some(format!("replaying cut {}: {e}", path.index));
         }

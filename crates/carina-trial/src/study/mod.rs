@@ -44,6 +44,7 @@ pub mod summary;
 pub use error::{Result, StudyError};
 pub use merge::merge;
 pub use run::run;
+pub use sample::ErrorSpread;
 
 use crate::PerceptionChoice;
 use row::{COLUMNS, Row};
@@ -133,6 +134,8 @@ pub struct StudySpec {
     pub perception: PerceptionChoice,
     /// Show progress on stderr.
     pub progress: bool,
+    /// Calibration and tool errors drawn into each random model.
+    pub errors: sample::ErrorSpread,
 }
 
 /// What a study was asked (`study.json`); shards of one study differ only in `shard`.
@@ -157,6 +160,9 @@ pub struct Manifest {
     pub perception: String,
     /// `K/M` for a shard.
     pub shard: Option<String>,
+    /// The error spread drawn into each random model.
+    #[serde(default)]
+    pub errors: sample::ErrorSpread,
 }
 
 impl Manifest {
@@ -200,6 +206,7 @@ impl Manifest {
             cuts: spec.cuts,
             perception,
             shard: spec.shard.map(|s| s.to_string()),
+            errors: spec.errors,
         }
     }
 

@@ -51,6 +51,8 @@ pub const COLUMNS: &[&str] = &[
     "wall_thinning_mm",
     "flap_detached",
     "max_path_error_mm",
+    "tool_offset_mm",
+    "tool_offset_error_mm",
     "sim_time_s",
     "wall_time_s",
     "detail",
@@ -262,6 +264,14 @@ fn outcome_cells(t: &SimTrial) -> Vec<(&'static str, String)> {
         ),
         ("flap_detached", o.flap_detached.to_string()),
         ("max_path_error_mm", of(s.max_path_error_mm)),
+        (
+            "tool_offset_mm",
+            of(s.workflow.tool_checks.first().map(|c| c.offset_norm_mm)),
+        ),
+        (
+            "tool_offset_error_mm",
+            of(t.truths.first().and_then(|c| c.tool_offset_error_mm)),
+        ),
         ("sim_time_s", f(s.sim_time_s, 3)),
         ("detail", detail),
     ]

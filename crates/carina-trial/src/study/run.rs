@@ -4,7 +4,7 @@
 //! the outputs from the rows.
 
 use super::row::{COLUMNS, Failure, Model, Row};
-use super::sample::{Params, model_seed, random_tissue};
+use super::sample::{Params, model_seed, random_errors, random_tissue};
 use super::{
     Manifest, Result, Source, StudyError, StudyReport, StudySpec, csv, finalize, memory, mkdir,
     progress::Progress, write_json,
@@ -27,6 +27,7 @@ struct Plan {
     template: Option<Scene>,
     opts: TrialOptions,
     out: PathBuf,
+    errors: super::sample::ErrorSpread,
 }
 
 /// `study_timing.json`: what varies with the machine.
@@ -95,6 +96,7 @@ pub fn run(spec: &StudySpec) -> Result<StudyReport> {
             ..TrialOptions::default()
         },
         out: out.clone(),
+        errors: spec.errors,
     };
     let jobs = spec.jobs.max(1).min(indices.len().max(1));
     let partial = out.join("study.partial.csv");
@@ -308,6 +310,9 @@ fn prepare(plan: &Plan, index: usize) -> std::result::Result<(Model, Scene), Box
                 model.seed
             );
             scene.tissue = random_tissue(model.seed);
+            if !plan.errors.is_zero() {
+                scene.errors = random_errors(model.seed, &plan.errors, &scene.errors);
+            }
             model.params = Params::of(&scene.tissue);
             for p in [
                 &mut scene.robots.ur10e.urdf,

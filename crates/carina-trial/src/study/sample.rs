@@ -14,7 +14,7 @@
 //! 3 /m (a bend radius of 333 mm or more: at most ≈ 2 mm off straight at the pipe's ends) in a
 //! random direction across the airway.
 
-use carina_core::scene::TissueConfig;
+use carina_core::scene::{InjectedErrors, TissueConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -53,6 +53,68 @@ pub const RANGES: StudyRanges = StudyRanges {
     ring_relief_m: [0.0002, 0.0005],
     max_bend_per_m: 3.0,
 };
+
+/// The spread of the calibration and tool errors a study injects into each model (standard
+/// deviations, SI units; each component drawn independently from a normal distribution). All
+/// zero: every model keeps the template's `[errors]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ErrorSpread {
+    /// Hand-eye translation, per axis (m).
+    pub hand_eye_sigma_m: f64,
+    /// Hand-eye rotation, per axis (rad).
+    pub hand_eye_rotation_sigma_rad: f64,
+    /// UR5↔UR10e registration translation, per axis (m).
+    pub registration_sigma_m: f64,
+    /// Fixed tool bend at the tip (m).
+    pub tool_bend_sigma_m: f64,
+}
+
+impl ErrorSpread {
+    /// True when nothing is drawn.
+    pub fn is_zero(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// One standard normal draw (Box–Muller).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The errors model `seed` gets under `spread`, on top of `base` (the template's): each
+/// component with a spread is replaced by its draw, from a stream of its own so that the tissue
+/// draw does not change with the error spread.
+pub fn random_errors(seed: u64, spread: &ErrorSpread, base: &InjectedErrors) -> InjectedErrors {
+    let mut rng = ChaCha8Rng::seed_from_u64(splitmix(seed ^ 0xE770_4E44_0000_0001));
+    let mut out = *base;
+    let draw3 = |sigma: f64, v: &mut [f64; 3], rng: &mut ChaCha8Rng| {
+        if sigma > 0.0 {
+            *v = [0; 3].map(|_| sigma * normal(rng));
+        }
+    };
+    draw3(
+        spread.hand_eye_sigma_m,
+        &mut out.hand_eye.translation_m,
+        &mut rng,
+    );
+    draw3(
+        spread.hand_eye_rotation_sigma_rad,
+        &mut out.hand_eye.rotation_rad,
+        &mut rng,
+    );
+    draw3(
+        spread.registration_sigma_m,
+        &mut out.ur5_from_ur10e.translation_m,
+        &mut rng,
+    );
+    if spread.tool_bend_sigma_m > 0.0 {
+        out.tool_bend_m = spread.tool_bend_sigma_m * normal(&mut rng);
+    }
+    out
+}
 
 /// How far inside the lumen's edge an off-axis hole stays (m).
 const HOLE_EDGE_MARGIN_M: f64 = 0.001;

@@ -34,6 +34,11 @@ pub const METRICS: &[(&str, &str)] = &[
     ("min_wall_thickness_mm", "thinnest remaining wall (mm)"),
     ("wall_thinning_mm", "nominal minus thinnest wall (mm)"),
     ("max_path_error_mm", "worst tip distance from the path (mm)"),
+    ("tool_offset_mm", "tip offset the tool check measured (mm)"),
+    (
+        "tool_offset_error_mm",
+        "tool check: measured minus true tip offset (mm)",
+    ),
     ("interventions", "supervisor interventions"),
     ("cuts", "cuts made"),
     ("sim_time_s", "simulated procedure time (s)"),

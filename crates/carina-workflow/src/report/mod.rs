@@ -24,18 +24,25 @@ pub struct CycleTruth {
     pub tumor_box_iou: Option<f64>,
     /// Tumor volume removed after this cycle's cut (%).
     pub tumor_volume_removed_pct: Option<f64>,
-    /// Tumor the cuts so far remove when their plans are replayed exactly on the true tissue
-    /// (% of the tumor).
+    /// Tumor the cuts so far remove when their plans are replayed exactly on the true tissue,
+    /// where they mean to cut it (% of the tumor).
     pub planned_tumor_removal_pct: Option<f64>,
     /// Of the tumor above the goal surface, the share removed so far (%).
     pub resectable_tumor_removed_pct: Option<f64>,
-    /// Worst distance of the actual tip from the planned path while energized (mm).
+    /// Worst distance of the actual tip, while energized, from the planned path placed on the
+    /// true tissue (mm): execution and whatever calibration and tool error is left.
     pub max_path_error_mm: Option<f64>,
-    /// Worst signed height of the planned path above the true trachea surface + offset (mm;
-    /// negative: below the goal, toward the wall).
+    /// Worst signed height of the planned path, placed on the true tissue (through the true
+    /// calibration), above the true trachea surface + offset (mm; negative: below the goal,
+    /// toward the wall).
     pub path_below_goal_mm: Option<f64>,
     /// Same, the highest point above the goal (mm).
     pub path_above_goal_mm: Option<f64>,
+    /// The tip offset the tool check should have seen: where the true tip appears through the
+    /// estimated calibration, minus where the cell believed it (world, mm).
+    pub tool_offset_true_mm: Option<[f64; 3]>,
+    /// Length of the measured minus the true offset (mm).
+    pub tool_offset_error_mm: Option<f64>,
 }
 
 /// Mean of the present values.
@@ -69,6 +76,27 @@ impl IouSummary {
     }
 }
 
+/// One tool check in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ToolCheckSummary {
+    /// Cycle it ran in.
+    pub cycle: u32,
+    /// Seen minus believed tip (world, mm).
+    pub offset_mm: [f64; 3],
+    /// Its length (mm).
+    pub offset_norm_mm: f64,
+    /// One standard deviation per component (mm).
+    pub sigma_mm: [f64; 3],
+    /// Rotation of the tool as seen about the believed tip (rotation vector, world, mrad).
+    pub rotation_mrad: [f64; 3],
+    /// Tool points fitted (0: the tool was not found).
+    pub points: usize,
+    /// RMS distance of the points to the fitted tool (mm).
+    pub fit_rms_mm: f64,
+    /// Whether it became the tip correction.
+    pub applied: bool,
+}
+
 /// The workflow's side of `summary.json`, the same for every backend.
 #[derive(Debug, Clone, Serialize)]
 pub struct WorkflowSummary {
@@ -88,10 +116,17 @@ pub struct WorkflowSummary {
     pub self_supervision_rmse_mm: Vec<Option<f64>>,
     /// Surface-fit RMSE per cycle (mm).
     pub surface_fit_rmse_mm: Vec<f64>,
+
     /// Cut positions along the airway planned in cycle 0 (mm, trachea frame).
     pub schedule_x_mm: Vec<f64>,
     /// Tumor length along the airway measured in cycle 0 (mm).
     pub tumor_length_mm: Option<f64>,
+    /// Every tool check, in order.
+    pub tool_checks: Vec<ToolCheckSummary>,
+    /// The tip offset the last cuts were corrected by (world, mm; zero: none).
+    pub tip_correction_mm: [f64; 3],
+    /// The tool rotation they were corrected by (rotation vector, mrad).
+    pub tip_correction_mrad: [f64; 3],
     /// Backend-clock time per stage over the run (s).
     pub stage_clock_s: BTreeMap<Stage, f64>,
     /// Wall-clock time per stage over the run (s).
@@ -133,8 +168,24 @@ impl WorkflowSummary {
                 .iter()
                 .map(|c| c.surface_fit_rmse_m * 1e3)
                 .collect(),
+
             schedule_x_mm: r.schedule_x_m.iter().map(|x| x * 1e3).collect(),
             tumor_length_mm: r.tumor_length_m.map(|v| v * 1e3),
+            tool_checks: all()
+                .filter_map(|c| c.tool_check.map(|t| (c.cycle, t)))
+                .map(|(cycle, t)| ToolCheckSummary {
+                    cycle,
+                    offset_mm: t.offset_world_m.map(|v| v * 1e3),
+                    offset_norm_mm: t.offset_norm_m() * 1e3,
+                    sigma_mm: t.sigma_world_m.map(|v| v * 1e3),
+                    rotation_mrad: t.rotation_world_rad.map(|v| v * 1e3),
+                    points: t.points,
+                    fit_rms_mm: t.fit_rms_m * 1e3,
+                    applied: t.applied,
+                })
+                .collect(),
+            tip_correction_mm: r.tip_correction_world_m.map(|v| v * 1e3),
+            tip_correction_mrad: r.tip_correction_rotation_rad.map(|v| v * 1e3),
             stage_clock_s,
             stage_wall_s,
         }
@@ -176,7 +227,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     use std::fmt::Write;
     writeln!(
         f,
-        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm"
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm"
     )?;
     let rows = report
         .cycles
@@ -186,9 +237,10 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     for (c, done) in rows {
         let c: &CycleRecord = c;
         let t = truths.get(c.cycle as usize).cloned().unwrap_or_default();
+        let tool = c.tool_check.filter(|c| c.points > 0);
         writeln!(
             f,
-            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.cycle,
             done,
             c.cut_x_m * 1e3,
@@ -212,6 +264,14 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
             opt(t.max_path_error_mm, 4),
             opt(t.path_below_goal_mm, 4),
             opt(t.path_above_goal_mm, 4),
+            opt(tool.map(|c| c.offset_world_m[0] * 1e3), 4),
+            opt(tool.map(|c| c.offset_world_m[1] * 1e3), 4),
+            opt(tool.map(|c| c.offset_world_m[2] * 1e3), 4),
+            opt(
+                tool.map(|c| c.sigma_world_m.iter().map(|v| v * v).sum::<f64>().sqrt() * 1e3),
+                4
+            ),
+            opt(t.tool_offset_error_mm, 4),
         )?;
     }
     Ok(())

@@ -19,6 +19,8 @@ use carina_planner::{CellModel, CutTool, PlannedPath};
 use nalgebra::Point3;
 use std::time::Instant;
 
+mod tool_check;
+
 /// The devices the procedure drives.
 #[derive(Clone, Copy)]
 pub struct Devices<'a> {
@@ -97,7 +99,8 @@ struct Plan {
 struct Run<'a, 'o> {
     dev: Devices<'a>,
     perception: Perception<'a>,
-    cell: &'a CellModel<'a>,
+    /// The cell as the workflow believes it, with the tip correction the tool checks measured.
+    cell: CellModel<'a>,
     cfg: &'a ProcedureConfig,
     observer: &'o mut dyn Observer,
     trachea_from_world: Pose,
@@ -120,7 +123,7 @@ pub fn run(
     let mut run = Run {
         dev,
         perception,
-        cell,
+        cell: *cell,
         cfg,
         observer,
         trachea_from_world: cell.world_from_trachea.inverse(),
@@ -190,12 +193,21 @@ pub fn run(
             }
         }
     }
+    // The correction the last cuts ran with: the last check that was applied.
+    let applied = cycles
+        .iter()
+        .chain(unfinished.iter())
+        .filter_map(|c: &CycleRecord| c.tool_check.filter(|t| t.applied))
+        .next_back()
+        .unwrap_or_default();
     Ok(Report {
         cycles,
         unfinished,
         ended,
         schedule_x_m: run.carry.passes_x_m.clone(),
         tumor_length_m: run.carry.first_extent.map(|e| e.length_m()),
+        tip_correction_world_m: applied.offset_world_m,
+        tip_correction_rotation_rad: applied.rotation_world_rad,
     })
 }
 
@@ -237,6 +249,8 @@ enum Attempt {
     Approved(PlannedPath),
     /// Re-image (the supervisor rejected something).
     Retry(Stage, String),
+    /// Stop the procedure for a person to decide.
+    Stop(Stage, String),
     /// Nothing left to cut.
     NoTumor,
 }
@@ -275,6 +289,7 @@ impl Run<'_, '_> {
                     return Ok(CycleEnd::Cut);
                 }
                 Attempt::NoTumor => return Ok(CycleEnd::NoTumor),
+                Attempt::Stop(stage, reason) => return Ok(CycleEnd::Stopped(stage, reason)),
                 Attempt::Retry(stage, reason) => {
                     rec.rejections += 1;
                     last = (stage, reason);
@@ -346,6 +361,11 @@ impl Run<'_, '_> {
         rec.tumor_points = seg.tumor_cloud_in_world.len();
         self.observer.segmented(cycle, &boxes, &seg);
 
+        if self.tool_check_due(rec)
+            && let Some(reason) = self.tool_check(rec, &seg)?
+        {
+            return Ok(Attempt::Stop(Stage::ToolCheck, reason));
+        }
         self.plan_and_review(rec, &seg)
     }
 
@@ -513,7 +533,7 @@ impl Run<'_, '_> {
                 &path,
                 p.pitch_rad,
                 self.cell.tool_solids,
-                self.cell.obstacles_in_trachea,
+                &self.obstacles_seen_from_the_tip(),
                 JAW_SAFETY_M,
             );
             match hit {
@@ -589,8 +609,9 @@ impl Run<'_, '_> {
         path: &PlannedPath,
     ) -> std::result::Result<(), Failure> {
         let p = &self.cfg.planner;
-        let traj = carina_planner::plan_cycle(self.cell, path, p.pitch_rad, self.cfg.speed_m_per_s)
-            .in_stage(Stage::Planning)?;
+        let traj =
+            carina_planner::plan_cycle(&self.cell, path, p.pitch_rad, self.cfg.speed_m_per_s)
+                .in_stage(Stage::Planning)?;
         let (arm, cautery, clock) = (self.dev.arm, self.dev.cautery, self.dev.clock);
         let margin = self.cfg.motion_margin;
         let stop = self.dev.interrupt;
