@@ -50,24 +50,20 @@ pub fn tool_points(
     center_in_world: &Point3<f64>,
     radius_m: f64,
 ) -> Result<PointCloud> {
-    let mask = tool_color_mask(frame, chroma);
-    let mut cloud = masked_cloud(frame, &mask)?;
-    let keep: Vec<bool> = cloud
-        .points_m
-        .iter()
-        .map(|p| (p - center_in_world).norm() <= radius_m)
-        .collect();
-    let mut i = 0;
-    cloud.points_m.retain(|_| {
-        i += 1;
-        keep[i - 1]
-    });
-    if let Some(colors) = cloud.colors.as_mut() {
-        let mut j = 0;
-        colors.retain(|_| {
-            j += 1;
-            keep[j - 1]
-        });
+    let mut cloud = masked_cloud(frame, &tool_color_mask(frame, chroma))?;
+    let inside = |p: &Point3<f64>| (p - center_in_world).norm() <= radius_m;
+    if let Some(colors) = cloud.colors.take() {
+        let (points, colors) = cloud
+            .points_m
+            .iter()
+            .zip(colors)
+            .filter(|(p, _)| inside(p))
+            .map(|(p, c)| (*p, c))
+            .unzip();
+        cloud.points_m = points;
+        cloud.colors = Some(colors);
+    } else {
+        cloud.points_m.retain(inside);
     }
     Ok(cloud)
 }

@@ -121,7 +121,6 @@ impl RecordKeeper {
             schedule_x_m: Vec::new(),
             tumor_length_m: None,
             tip_correction_world_m: [0.0; 3],
-            tip_correction_rotation_rad: [0.0; 3],
         }
     }
 }

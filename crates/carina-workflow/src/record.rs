@@ -98,11 +98,9 @@ pub struct Report {
     pub schedule_x_m: Vec<f64>,
     /// Tumor length along the airway measured in cycle 0 (m).
     pub tumor_length_m: Option<f64>,
-    /// The correction the last cuts were commanded with (the last applied tool check): the
-    /// tip offset (world, m) ...
+    /// The tip offset the last cuts were commanded short by (the last applied tool check;
+    /// world, m).
     pub tip_correction_world_m: [f64; 3],
-    /// ... and the tool's rotation about the tip (rotation vector, rad).
-    pub tip_correction_rotation_rad: [f64; 3],
 }
 
 impl Report {

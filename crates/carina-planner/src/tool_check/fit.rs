@@ -60,9 +60,6 @@ pub struct TipEstimate {
     pub rotation_world_rad: Vector3<f64>,
     /// One standard deviation of each component (rad).
     pub sigma_rotation_rad: Vector3<f64>,
-    /// The whole measured motion, `world_seen_from_world_believed`: where the camera places
-    /// what the cell believes is at a point.
-    pub seen_from_believed: Pose,
     /// Tool points fitted.
     pub points: usize,
     /// Of them, points with full weight (residual within the Huber threshold).
@@ -210,7 +207,6 @@ pub fn estimate_tip_offset(
         sigma_world_m: sigma.fixed_rows::<3>(0).into_owned(),
         rotation_world_rad: x.fixed_rows::<3>(3).into_owned(),
         sigma_rotation_rad: sigma.fixed_rows::<3>(3).into_owned(),
-        seen_from_believed: motion(&tip, &x),
         points: kept.len(),
         inliers: ws.iter().filter(|w| **w >= 1.0).count(),
         rms_m: (wr2 / wsum.max(1e-12)).sqrt(),

@@ -21,15 +21,15 @@ const UNDER_TIP_M: f64 = 0.010;
 /// The hover tip (trachea frame) over `(cx, cy)`: [`TOOL_CHECK_HOVER_M`] over the highest
 /// tissue point within [`UNDER_TIP_M`] of it (and over the tumor's top), raised further while
 /// the tool model at the cutting orientation comes closer than [`TOOL_CHECK_MIN_CLEARANCE_M`]
-/// to a tissue point. Errors when too few tumor points are given.
+/// to a tissue point. `extent` is the extent of `tumor_in_trachea`.
 pub fn hover_tip_in_trachea(
     (cx, cy): (f64, f64),
+    extent: &crate::TumorExtent,
     tumor_in_trachea: &[Point3<f64>],
     tissue_in_trachea: &[Point3<f64>],
     model: &ToolModel,
     pitch_rad: f64,
 ) -> Result<Point3<f64>> {
-    let extent = crate::tumor_extent(tumor_in_trachea)?;
     let top = tissue_in_trachea
         .iter()
         .chain(tumor_in_trachea)

@@ -207,7 +207,6 @@ pub fn run(
         schedule_x_m: run.carry.passes_x_m.clone(),
         tumor_length_m: run.carry.first_extent.map(|e| e.length_m()),
         tip_correction_world_m: applied.offset_world_m,
-        tip_correction_rotation_rad: applied.rotation_world_rad,
     })
 }
 
@@ -516,6 +515,7 @@ impl Run<'_, '_> {
         let index = rec.cycle as usize;
         // The first cut goes as close to the jaws as the tool clears them by the margin; any
         // other collision is a refusal.
+        let obstacles = self.obstacles_seen_from_the_tip();
         let (schedule, path) = loop {
             let Some(schedule) =
                 carina_planner::cycle_schedule(&extent, front, first_x, cycles_left, spacing)?
@@ -533,7 +533,7 @@ impl Run<'_, '_> {
                 &path,
                 p.pitch_rad,
                 self.cell.tool_solids,
-                &self.obstacles_seen_from_the_tip(),
+                &obstacles,
                 JAW_SAFETY_M,
             );
             match hit {

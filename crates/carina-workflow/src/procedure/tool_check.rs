@@ -74,7 +74,8 @@ impl Run<'_, '_> {
         let cy = (e.y_min_m + e.y_max_m) / 2.0;
         let mut x = (e.x_min_m + e.x_max_m) / 2.0;
         loop {
-            let hover = carina_planner::hover_tip_in_trachea((x, cy), tumor, tissue, model, pitch)?;
+            let hover =
+                carina_planner::hover_tip_in_trachea((x, cy), &e, tumor, tissue, model, pitch)?;
             match carina_planner::plan_tool_check(&self.cell, &hover, pitch) {
                 Ok((to, back)) => return Ok((hover, to, back)),
                 Err(carina_planner::PlannerError::Collision { .. })

@@ -125,8 +125,6 @@ pub struct WorkflowSummary {
     pub tool_checks: Vec<ToolCheckSummary>,
     /// The tip offset the last cuts were corrected by (world, mm; zero: none).
     pub tip_correction_mm: [f64; 3],
-    /// The tool rotation they were corrected by (rotation vector, mrad).
-    pub tip_correction_mrad: [f64; 3],
     /// Backend-clock time per stage over the run (s).
     pub stage_clock_s: BTreeMap<Stage, f64>,
     /// Wall-clock time per stage over the run (s).
@@ -185,7 +183,6 @@ impl WorkflowSummary {
                 })
                 .collect(),
             tip_correction_mm: r.tip_correction_world_m.map(|v| v * 1e3),
-            tip_correction_mrad: r.tip_correction_rotation_rad.map(|v| v * 1e3),
             stage_clock_s,
             stage_wall_s,
         }
