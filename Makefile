@@ -7,13 +7,14 @@ PY    := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SCENE ?= scenes/model_1.toml
 
-.PHONY: test trial trials lint venv oracle bench fit-study models help
+.PHONY: test trial trials lint venv oracle bench fit-study models help screenshot
 
 help:
 	@echo "make trial   - run the main job on $(SCENE)"
 	@echo "make test    - run the whole test suite (what CI runs)"
 	@echo "make lint    - rustfmt + clippy -D warnings"
 	@echo "make bench   - criterion benchmarks"
+	@echo "make screenshot - a trial's recording in the rerun web viewer, screenshotted (needs chromium)"
 
 # The main job: the six-cut resection workflow on the simulated cell (see README).
 trial: $(STAMP)
@@ -33,6 +34,19 @@ ORT_DYLIB = $$(ls $(CURDIR)/$(VENV)/lib/python3*/site-packages/onnxruntime/capi/
 test: $(STAMP)
 	export CARINA_ORT_DYLIB="$(ORT_DYLIB)" && $(CARGO) test --workspace
 	$(MAKE) oracle
+
+# A two-cut trial's recording opened in the rerun web viewer in headless Chromium (Debian's
+# `chromium`; .ci/run installs it), screenshotted and checked (robots drawn, not an empty
+# viewer). It reuses the binary `make test` built (the test profile) rather than compiling a
+# release build too.
+SHOT_DIR := target/screenshot
+CARINA_TEST_BIN := target/debug/carina
+screenshot: $(STAMP)
+	$(CARGO) test --workspace --no-run -q
+	rm -rf $(SHOT_DIR)
+	$(CARINA_TEST_BIN) trial $(SCENE) --perception truth --cuts 2 --out $(SHOT_DIR)/trial
+	crates/carina-viz/scripts/screenshot.sh $(SHOT_DIR)/trial/recording.rrd $(SHOT_DIR)/viewer.png 20
+	$(PY) crates/carina-viz/scripts/check_screenshot.py $(SHOT_DIR)/viewer.png
 
 lint:
 	$(CARGO) fmt --all -- --check

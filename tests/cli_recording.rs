@@ -7,18 +7,10 @@
 
 mod common;
 
-use common::{carina, text};
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The venv's python with `rerun` importable, or a failure saying how to get it (never a skip).
-fn venv_python() -> PathBuf {
-    carina_core::fixtures::venv_python_with("rerun").unwrap_or_else(|e| panic!("{e}"))
-}
+use common::{carina, text, verify_rrd as verify, verify_rrd_with as verify_with};
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::{Command, Stdio};
 
 /// A truth-perception sim trial of model_1 (no ONNX Runtime needed) into `out`.
 fn trial(out: &Path, cuts: u32, extra: &[&str]) -> std::process::Output {
@@ -39,21 +31,6 @@ fn trial(out: &Path, cuts: u32, extra: &[&str]) -> std::process::Output {
 
 fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
-}
-
-/// Runs `verify_rrd.py` on `rrd` with these expectations; its output, and whether it passed.
-fn verify(rrd: &Path, max_sim_time_s: f64, expect: &[String]) -> (bool, String) {
-    let script = root().join("crates/carina-viz/scripts/verify_rrd.py");
-    let out = Command::new(venv_python())
-        .arg(script)
-        .arg(rrd)
-        .arg("--max-sim-time")
-        .arg(max_sim_time_s.to_string())
-        .arg("--expect")
-        .args(expect)
-        .output()
-        .unwrap();
-    (out.status.success(), text(&out))
 }
 
 #[test]
@@ -104,6 +81,23 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         // imaging … tension (11 stages) every cycle, and the tool check before the first cut
         ("log/stages", ">=", 11 * cuts + 1),
         ("log/events", ">=", cuts),
+        // the tool check before the first cut: its capture, its offset
+        ("world/tool_check/camera/image/color", "=", 1),
+        ("world/tool_check/seen_tip", "=", 2),
+        ("metrics/tool_offset_mm", "=", 1),
+        // the robots from their URDFs: shapes once (static transform + primitive) ...
+        ("world/robots/ur10e/wrist_3_link/shape_0", "=", 2),
+        ("world/robots/ur5/upper_arm_link/shape_2", "=", 2),
+        ("world/robots/cautery_tool/tcp/shape_0", "=", 2),
+        ("world/robots/camera_mount/camera_body/shape_0", "=", 2),
+        ("world/robots/gripper/gripper_jaw_left/shape_0", "=", 2),
+        // ... and the links as they move: the UR10e over every cut, the UR5 to its imaging
+        // pose, the gripper's carriage at each retraction
+        ("world/robots/ur10e/wrist_3_link", ">=", 30 * cuts),
+        ("world/robots/cautery_tool/tcp", ">=", 30 * cuts),
+        ("world/robots/ur5/wrist_3_link", ">=", 2),
+        ("world/robots/camera_mount/camera_body", ">=", 2),
+        ("world/robots/gripper/gripper_carriage", ">=", cuts),
     ]
     .iter()
     .map(|(e, op, n)| format!("{e}{op}{n}"))
@@ -115,6 +109,14 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         expect.push(format!("log/stages={}", 11 * cuts + 1));
     }
     let sim_time_s = s["sim_time_s"].as_f64().unwrap();
+    // No link faster than the recorder's 30 Hz of sim time (and the first sample).
+    let at_most = (30.0 * sim_time_s).floor() as u64 + 1;
+    for link in [
+        "world/robots/ur10e/wrist_3_link",
+        "world/robots/cautery_tool/tcp",
+    ] {
+        expect.push(format!("{link}<={at_most}"));
+    }
     let (ok, out) = verify(&rrd, sim_time_s, &expect);
     assert!(ok, "verify_rrd.py failed:\n{out}");
     assert!(out.contains("rrd verify: ok"), "{out}");
@@ -138,14 +140,68 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
     let (bad, out) = verify(&rrd, 0.5 * sim_time_s, &[]);
     assert!(!bad, "a recording past --max-sim-time passed:\n{out}");
 
-    // Without the recording: no file, the same run.
+    // Without the file but streamed live to a viewer (`rerun --save` stands in for it): no
+    // file, the same run, and the viewer got the same rows.
     let b = dir.path().join("b");
-    let o = trial(&b, 2, &["--no-record"]);
+    let live = dir.path().join("live.rrd");
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .unwrap()
+        .port();
+    // Its own process group: the venv's `rerun` is a launcher with the real binary as a child.
+    let mut viewer = Command::new(rerun_bin())
+        .process_group(0)
+        .args([
+            "--port",
+            &port.to_string(),
+            "--save",
+            live.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("rerun starts");
+    let addr = format!("127.0.0.1:{port}");
+    wait_for_port(&addr);
+    let o = trial(&b, 2, &["--no-record", "--rerun-connect", &addr]);
+    stop(&mut viewer);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!b.join("recording.rrd").exists());
     let sb = summary(&b);
     assert_eq!(s["outcome"], sb["outcome"], "recording changes nothing");
     assert_eq!(s["sim_time_s"], sb["sim_time_s"]);
+    let (ok, out) = verify_with(&live, sim_time_s, &["--streamed"], &expect);
+    assert!(ok, "the live stream differs from the file:\n{out}");
+}
+
+/// The venv's `rerun` (beside its python).
+fn rerun_bin() -> std::path::PathBuf {
+    let py = carina_core::fixtures::venv_python_with("rerun").unwrap_or_else(|e| panic!("{e}"));
+    py.with_file_name("rerun")
+}
+
+/// Waits (up to 60 s) until something listens at `addr`.
+fn wait_for_port(addr: &str) {
+    let t0 = std::time::Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(t0.elapsed().as_secs() < 60, "nothing listens at {addr}");
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+}
+
+/// Stops the viewer's process group with SIGINT (it then finishes its file), and waits.
+fn stop(viewer: &mut std::process::Child) {
+    let _ = Command::new("kill")
+        .args(["-INT", "--", &format!("-{}", viewer.id())])
+        .status();
+    let t0 = std::time::Instant::now();
+    while viewer.try_wait().ok().flatten().is_none() {
+        if t0.elapsed().as_secs() > 30 {
+            let _ = viewer.kill();
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
 }
 
 #[test]

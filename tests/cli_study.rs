@@ -202,7 +202,11 @@ fn bench_trial_runs_and_prints_its_table() {
         out.to_str().unwrap(),
     ]);
     for want in [
-        "no captures",
+        "plain",
+        "recording",
+        "captures",
+        "wall / plain (same repeat)",
+        "recording.rrd MB",
         "wall s: resect",
         "simulated / wall",
         "imaging frames/s",
@@ -213,12 +217,24 @@ fn bench_trial_runs_and_prints_its_table() {
     let report: serde_json::Value =
         serde_json::from_str(&read(&out.join("bench_trial.json"))).unwrap();
     let runs = report["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 2, "one run without and one with captures");
+    assert_eq!(runs.len(), 3, "plain, recording, captures");
     for v in report["variants"].as_array().unwrap() {
         assert_eq!(v["all_completed"], true, "{v}");
         assert!(v["sim_per_wall"].as_f64().unwrap() > 0.0, "{v}");
         assert!(v["physics_steps"].as_u64().unwrap() > 1000, "{v}");
     }
-    // Both variants run the same deterministic procedure.
+    // Every variant runs the same deterministic procedure.
     assert_eq!(runs[0]["sim_s"], runs[1]["sim_s"]);
+    assert_eq!(runs[0]["sim_s"], runs[2]["sim_s"]);
+    // The recording's size is measured (the file itself is not kept), the others have none.
+    let v = report["variants"].as_array().unwrap();
+    assert_eq!(v[1]["record"], true, "{}", v[1]);
+    assert!(v[1]["recording_mb"].as_f64().unwrap() > 0.1, "{}", v[1]);
+    assert_eq!(v[0]["recording_mb"], 0.0);
+    assert_eq!(v[0]["wall_ratio_to_plain"], 1.0);
+    assert!(
+        v[1]["wall_ratio_to_plain"].as_f64().unwrap() > 0.0,
+        "{}",
+        v[1]
+    );
 }

@@ -4,6 +4,8 @@
 //! synthetic camera wrote, and a "person" answering the terminal prompts on stdin.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use carina_kinematics::ArmModel;
 use carina_ur::fake::{FakeConfig, FakeController};
 use std::io::{BufRead, BufReader, Write};
@@ -239,6 +241,22 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
     // The run was recorded for the rerun viewer too (read back in tests/cli_recording.rs).
     let rrd = std::fs::metadata(out.join("recording.rrd")).expect("recording.rrd");
     assert!(rrd.len() > 10_000, "{} bytes", rrd.len());
+    // The robots are drawn from the URDFs the cell file names, at each workflow event from
+    // the controllers' joint states; the cell names no camera mount or gripper.
+    let wall_s = s["wall_time_s"].as_f64().unwrap();
+    let expect: Vec<String> = [
+        "world/robots/ur10e/wrist_3_link/shape_0=2",
+        "world/robots/cautery_tool/tcp/shape_0=2",
+        "world/robots/ur10e/wrist_3_link>=3",
+        "world/robots/cautery_tool/tcp>=3",
+        "world/robots/ur5/base_link>=1",
+        "world/robots/gripper/gripper_carriage=0",
+        "world/tool_check/camera/image/color=0",
+    ]
+    .map(String::from)
+    .to_vec();
+    let (ok, vout) = common::verify_rrd(&out.join("recording.rrd"), wall_s + 1.0, &expect);
+    assert!(ok, "verify_rrd.py failed:\n{vout}");
     let cut_s = s["workflow"]["stage_clock_s"]["resect"].as_f64().unwrap();
     let len_mm = std::fs::read_to_string(out.join("cycles.csv"))
         .unwrap()

@@ -10,9 +10,9 @@ use std::path::PathBuf;
 /// `carina bench` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
-    /// Run a scene end to end R times without and with captures; print wall time per stage,
-    /// simulated/wall, imaging frames/s and physics steps/s (medians), and write
-    /// bench_trial.json.
+    /// Run a scene end to end R times plain, with the rerun recording and with captures; print
+    /// wall time per stage, the ratio to the plain run, the recording's size, simulated/wall,
+    /// imaging frames/s and physics steps/s (medians), and write bench_trial.json.
     Trial {
         /// Scene file.
         #[arg(default_value = "scenes/model_1.toml")]

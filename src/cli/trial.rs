@@ -74,6 +74,11 @@ pub struct CommonArgs {
     /// Write no rerun recording (by default `recording.rrd` in the output folder).
     #[arg(long)]
     pub no_record: bool,
+    /// Also stream the recording live to a running rerun viewer (`rerun`, from
+    /// `pip install rerun-sdk==0.36.3`), e.g. `127.0.0.1:9876`; with `--no-record`, only
+    /// stream.
+    #[arg(long, value_name = "ADDR")]
+    pub rerun_connect: Option<String>,
 }
 
 /// Arguments of `carina scripted`: `carina trial --perception truth` on a scene.
@@ -95,6 +100,7 @@ fn options(common: &CommonArgs, perception: PerceptionChoice) -> TrialOptions {
         }),
         captures: common.captures,
         record: !common.no_record,
+        rerun_connect: common.rerun_connect.clone(),
         perception,
         quiet: false,
         interrupt: super::interrupt(),

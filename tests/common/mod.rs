@@ -24,3 +24,33 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// Runs `crates/carina-viz/scripts/verify_rrd.py` (with the venv's rerun-sdk, which must be
+/// there: a failure says how to get it, never a skip) on `rrd` with these expectations
+/// (`ENTITY=ROWS`, `ENTITY>=ROWS`, `ENTITY<=ROWS`); its output, and whether it passed.
+pub fn verify_rrd(rrd: &std::path::Path, max_sim_time_s: f64, expect: &[String]) -> (bool, String) {
+    verify_rrd_with(rrd, max_sim_time_s, &[], expect)
+}
+
+/// [`verify_rrd`] with extra flags of the script (e.g. `--streamed`).
+pub fn verify_rrd_with(
+    rrd: &std::path::Path,
+    max_sim_time_s: f64,
+    flags: &[&str],
+    expect: &[String],
+) -> (bool, String) {
+    let py = carina_core::fixtures::venv_python_with("rerun").unwrap_or_else(|e| panic!("{e}"));
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/carina-viz/scripts/verify_rrd.py");
+    let out = Command::new(py)
+        .arg(script)
+        .arg(rrd)
+        .arg("--max-sim-time")
+        .arg(max_sim_time_s.to_string())
+        .args(flags)
+        .arg("--expect")
+        .args(expect)
+        .output()
+        .expect("python runs");
+    (out.status.success(), text(&out))
+}

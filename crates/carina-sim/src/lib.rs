@@ -17,7 +17,7 @@ pub mod robot;
 
 pub use backend::{BackendOptions, GuardedArm, SimBackend};
 pub use camera::SimCamera;
-pub use cell::{ArmId, Calibration, Owner, SimCell, SimEvent, SimOptions};
+pub use cell::{ArmId, Calibration, CellSample, Owner, SimCell, SimEvent, SimOptions};
 pub use error::{Result, SimError};
 pub use hal::{SharedCell, SimArm, SimCautery, SimClock, SimGripper};
 pub use robot::ServoGains;

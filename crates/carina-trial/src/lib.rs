@@ -16,6 +16,7 @@
 
 pub mod check;
 pub mod error;
+pub mod robots;
 pub mod sim;
 pub mod study;
 pub mod ur;
@@ -53,6 +54,10 @@ pub struct TrialOptions {
     pub captures: bool,
     /// Write the rerun recording `recording.rrd` ([`carina_viz`]) into the output folder.
     pub record: bool,
+    /// Also stream the recording live to a running rerun viewer at this address
+    /// (`host:port` or a `rerun+http://…/proxy` URL); without [`TrialOptions::record`], only
+    /// stream.
+    pub rerun_connect: Option<String>,
     /// The perception.
     pub perception: PerceptionChoice,
     /// Print nothing while running (studies run many trials at once).
@@ -126,18 +131,36 @@ pub struct TrialOutcome {
 /// The recording's file name in a trial's output folder.
 pub const RECORDING_FILE: &str = "recording.rrd";
 
-/// Starts `out/recording.rrd` when `opts.record`: the recorder, or why it could not start (as
-/// the trial reports it).
+/// The recorder `opts` ask for: `out/recording.rrd` when `opts.record`, streamed live too
+/// with `opts.rerun_connect` (or only streamed, without `record`); `None` for neither.
+fn open_recorder(
+    opts: &TrialOptions,
+    out: &Path,
+) -> Option<carina_viz::Result<carina_viz::Recorder>> {
+    use carina_viz::{Recorder, RecorderOptions};
+    let file = out.join(RECORDING_FILE);
+    match (opts.record, opts.rerun_connect.as_deref()) {
+        (false, None) => None,
+        (true, None) => Some(Recorder::to_file(file)),
+        (true, Some(addr)) => Some(Recorder::to_file_and_viewer(
+            file,
+            addr,
+            RecorderOptions::default(),
+        )),
+        (false, Some(addr)) => Some(Recorder::connect(addr)),
+    }
+}
+
+/// Starts the recording `opts` ask for: the recorder, or why it could not start (as the trial
+/// reports it).
 fn start_recording(
     opts: &TrialOptions,
     out: &Path,
 ) -> (Option<carina_viz::Recorder>, Option<String>) {
-    if !opts.record {
-        return (None, None);
-    }
-    match carina_viz::Recorder::to_file(out.join(RECORDING_FILE)) {
-        Ok(r) => (Some(r), None),
-        Err(e) => (None, Some(format!("starting the recording: {e}"))),
+    match open_recorder(opts, out) {
+        None => (None, None),
+        Some(Ok(r)) => (Some(r), None),
+        Some(Err(e)) => (None, Some(format!("starting the recording: {e}"))),
     }
 }
 

@@ -2,6 +2,7 @@
 //! the cautery, UR5 with the camera, captures from the camera's export folder), with a person
 //! at the terminal approving every segmentation and every cut.
 
+use crate::robots::{CellRobots, CellUrdfs, RobotsAtEvents};
 use crate::{PerceptionChoice, Result, TrialError, TrialOptions, TrialOutcome, create_out};
 use carina_core::scene::SupervisorPolicy;
 use carina_hal::{Arm, Cautery, TerminalSupervisor};
@@ -84,6 +85,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         })?;
     arm.set_velocity_limits(v)?;
     let ur5 = ArmModel::ur5_from_urdf(&proc.ur5_urdf, None)?;
+    let ur5_model = ur5.clone();
 
     eprintln!("[1/3] connecting to the UR10e and the UR5 ...");
     let cell = UrCell::connect(&cfg, Arc::new(arm.clone()), Arc::new(ur5))?;
@@ -139,10 +141,45 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         r.set_world_from_trachea(&model.world_from_trachea);
     }
     let mut recording = recorder.as_ref().map(|r| r.clocked(&clock));
+    // The robots at each event, from the controllers' joint states (the cell file names no
+    // camera mount or gripper URDF: the arms and the tool are drawn).
+    let mut robots = match &recorder {
+        Some(r) => {
+            let urdfs = CellUrdfs {
+                ur10e: &proc.ur10e_urdf,
+                ur5: &proc.ur5_urdf,
+                tool: &proc.tool_urdf,
+                camera_mount: None,
+                gripper: None,
+            };
+            let world_from = |c: &carina_ur::config::ControllerConfig| c.base.to_pose();
+            match CellRobots::load(
+                urdfs,
+                (&arm, world_from(&cfg.robots.ur10e)),
+                (&ur5_model, world_from(&cfg.robots.ur5)),
+            ) {
+                Ok(robots) => Some(RobotsAtEvents::new(
+                    r,
+                    robots,
+                    (&cell.ur10e as &dyn Arm, &cell.ur5 as &dyn Arm),
+                    arm.clone(),
+                    &clock,
+                )),
+                Err(e) => {
+                    recording_error.get_or_insert(format!("drawing the robots: {e}"));
+                    None
+                }
+            }
+        }
+        None => None,
+    };
     let mut observers = Observers::new()
         .with(&mut keeper)
         .with(&mut progress)
         .with(&mut captures);
+    if let Some(r) = robots.as_mut() {
+        observers = observers.with(r);
+    }
     if let Some(r) = recording.as_mut() {
         observers = observers.with(r);
     }
@@ -167,6 +204,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     // Whatever happened, leave the cautery off and the arm still.
     let _ = carina_hal::safety::stop_all(&*cell.cautery, &[&cell.ur10e as &dyn Arm]);
     drop(recording);
+    drop(robots);
     if let Some(r) = recorder {
         recording_error = recording_error.or(crate::finish_recording(&r));
     }

@@ -133,6 +133,12 @@ impl Recorder {
     /// Logs one capture: `world/camera` at the capture pose (`frame.world_from_camera`) with its
     /// pinhole, and the colour (JPEG) and depth (16-bit PNG) images below it.
     pub fn log_capture(&self, frame: &RgbdFrame) -> Result<()> {
+        self.log_capture_at(paths::CAMERA, frame)
+    }
+
+    /// Logs one capture under the camera entity `camera` (its pose and pinhole there, the
+    /// colour and depth images at `<camera>/image/{color,depth}`).
+    pub fn log_capture_at(&self, camera: &str, frame: &RgbdFrame) -> Result<()> {
         let k = &frame.intrinsics;
         check_len("RgbdFrame.color", k.pixel_count(), frame.color.len())?;
         check_len("RgbdFrame.depth_m", k.pixel_count(), frame.depth_m.len())?;
@@ -144,10 +150,10 @@ impl Recorder {
             .with_media_type(MediaType::png())
             .with_meter((1.0 / DEPTH_UNIT_M) as f32);
         self.with(|st, rec| {
-            st.log(rec, paths::CAMERA, &transform(&frame.world_from_camera));
-            st.log(rec, paths::CAMERA, &pinhole(k));
-            st.log(rec, paths::CAMERA_COLOR, &color);
-            st.log(rec, paths::CAMERA_DEPTH, &depth);
+            st.log(rec, camera, &transform(&frame.world_from_camera));
+            st.log(rec, camera, &pinhole(k));
+            st.log(rec, &format!("{camera}/image/color"), &color);
+            st.log(rec, &format!("{camera}/image/depth"), &depth);
         });
         Ok(())
     }

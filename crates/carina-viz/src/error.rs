@@ -47,6 +47,14 @@ pub enum VizError {
         /// Actual length.
         actual: usize,
     },
+    /// A robot description could not be read for drawing.
+    #[error("cannot draw the robot of {path}: {message}")]
+    Robot {
+        /// The URDF.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// Flushing the recording to its sink failed (file write, unreachable viewer).
     #[error("cannot flush the rerun recording: {0}")]
     Flush(String),

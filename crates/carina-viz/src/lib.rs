@@ -32,6 +32,8 @@
 //! ├── robots/<robot>/<link>     Transform3D world_from_link (≤ 30 Hz of sim time)
 //! │   └── shape_<i>             static link_from_shape + Boxes3D / Cylinders3D / Ellipsoids3D
 //! ├── tool/{tip,trace}          Points3D tip, LineStrips3D trace of the current cycle
+//! ├── tool_check/camera         Transform3D + Pinhole + image/{color,depth}, per tool check
+//! ├── tool_check/{believed_tip,seen_tip}   Points3D (+ Arrows3D offset), per tool check
 //! ├── gripper                   Transform3D world_from_gripper + axes
 //! └── tissue/{tumor,trachea,base,char,removed}   Points3D, decimated, replaced after each cut
 //! log/stages                    TextLog, one line per stage
@@ -40,7 +42,7 @@
 //!                               self_supervision_rmse_mm, energized_s, cut_x_mm, cut_length_mm,
 //!                               trachea_points, tumor_points, images, interventions (per
 //!                               cycle), cautery_power_w, gripper_retraction_mm,
-//!                               tumor_removed_pct, and whatever [`Recorder::log_metric`] adds
+//!                               tumor_removed_pct, tool_offset_mm (per tool check), and whatever [`Recorder::log_metric`] adds
 //! ```
 //!
 //! Class ids of images and boxes are the simulator's label codes ([`classes`]).
@@ -54,6 +56,8 @@ pub mod plan;
 pub mod recorder;
 pub mod robot;
 pub mod tissue;
+pub mod tool_check;
+pub mod urdf_robot;
 
 pub use capture::{DEPTH_UNIT_M, classes};
 pub use error::{Result, VizError};
@@ -62,3 +66,4 @@ pub use plan::surface_mesh;
 pub use recorder::{APPLICATION_ID, CYCLE, Recorder, RecorderOptions, SIM_TIME};
 pub use robot::{LINK_GREY, LinkGeometry, LinkShape, link_shapes_from_urdf};
 pub use tissue::TissueMaterial;
+pub use urdf_robot::RecordedRobot;

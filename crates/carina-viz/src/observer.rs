@@ -7,7 +7,7 @@ use carina_hal::Clock;
 use carina_perception::Segmentation;
 use carina_planner::PlannedPath;
 use carina_surface::FittedSurface;
-use carina_workflow::{CycleRecord, Observer, Stage};
+use carina_workflow::{CycleRecord, Observer, Stage, ToolCheckRecord};
 
 impl Recorder {
     /// Keeps the first error of a hook (hooks cannot return one); [`Recorder::finish`] reports it.
@@ -101,6 +101,11 @@ impl Observer for Recorder {
         self.log_paths(path, predicted_next);
     }
 
+    fn tool_checked(&mut self, cycle: u32, frame: &RgbdFrame, check: &ToolCheckRecord) {
+        let r = self.log_tool_check(cycle, frame, check);
+        self.keep(r);
+    }
+
     fn cycle_done(&mut self, record: &CycleRecord) {
         self.log_cycle_record(record);
     }
@@ -153,6 +158,10 @@ impl Observer for Clocked<'_> {
         predicted_next: Option<&PlannedPath>,
     ) {
         self.tick().planned(cycle, surface, path, predicted_next);
+    }
+
+    fn tool_checked(&mut self, cycle: u32, frame: &RgbdFrame, check: &ToolCheckRecord) {
+        self.tick().tool_checked(cycle, frame, check);
     }
 
     fn cycle_done(&mut self, record: &CycleRecord) {

@@ -18,6 +18,12 @@ pub const CAMERA_TRUTH: &str = "world/camera/image/truth";
 pub const CLOUD_TRACHEA: &str = "world/clouds/trachea";
 /// Tumor cloud of each segmentation, world frame, decimated.
 pub const CLOUD_TUMOR: &str = "world/clouds/tumor";
+/// The tool check's capture (camera pose, pinhole, `image/{color,depth}`), per check.
+pub const TOOL_CHECK_CAMERA: &str = "world/tool_check/camera";
+/// Where the tip was believed to be when the tool check imaged it (world), per check.
+pub const TOOL_CHECK_BELIEVED: &str = "world/tool_check/believed_tip";
+/// Where the tool check saw the tip (believed + measured offset, world), per check.
+pub const TOOL_CHECK_SEEN: &str = "world/tool_check/seen_tip";
 /// The trachea frame: static `Transform3D` world_from_trachea; surfaces and paths live below.
 pub const TRACHEA: &str = "world/trachea";
 /// The fitted surface z = P(x, y) of each cycle as a mesh (trachea frame).

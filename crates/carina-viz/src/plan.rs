@@ -63,7 +63,7 @@ impl Recorder {
     pub fn set_world_from_trachea(&self, world_from_trachea: &Pose) {
         self.with(|st, rec| {
             st.log_static(rec, paths::TRACHEA, &transform(world_from_trachea));
-            st.world_from_trachea_set = true;
+            st.world_from_trachea = Some(*world_from_trachea);
         });
     }
 
@@ -110,7 +110,7 @@ impl Recorder {
     /// Surfaces and paths without a trachea frame would show at the world origin: say so once.
     fn warn_without_trachea(&self) {
         let warn = self.with(|st, _| {
-            let w = !st.world_from_trachea_set && !st.warned_no_trachea;
+            let w = st.world_from_trachea.is_none() && !st.warned_no_trachea;
             st.warned_no_trachea |= w;
             w
         });

@@ -77,7 +77,7 @@ pub(crate) struct State {
     /// Last logged pose per link entity.
     pub(crate) last_link_pose: BTreeMap<String, carina_core::Pose>,
     pub(crate) trace: crate::robot::TipTrace,
-    pub(crate) world_from_trachea_set: bool,
+    pub(crate) world_from_trachea: Option<carina_core::Pose>,
     pub(crate) warned_no_trachea: bool,
     /// Set by [`Recorder::finish`]: the file is closed and nothing more is logged.
     pub(crate) finished: bool,
@@ -138,17 +138,36 @@ impl Recorder {
     /// [`Recorder::to_file`] with options.
     pub fn to_file_with(path: impl AsRef<Path>, options: RecorderOptions) -> Result<Self> {
         let path = path.as_ref();
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| VizError::Folder {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        }
+        make_parent(path)?;
         let target = path.display().to_string();
         let stream = builder().save(path).map_err(|e| VizError::Start {
             target: target.clone(),
             message: e.to_string(),
         })?;
+        Ok(Self::start(stream, target, options))
+    }
+
+    /// Records to an `.rrd` file (as [`Recorder::to_file_with`]) and streams the same rows live
+    /// to a running viewer at `addr` (as [`Recorder::connect_with`]).
+    pub fn to_file_and_viewer(
+        path: impl AsRef<Path>,
+        addr: &str,
+        options: RecorderOptions,
+    ) -> Result<Self> {
+        use re_sdk::external::re_uri::ProxyUri;
+        let path = path.as_ref();
+        make_parent(path)?;
+        let url = grpc_url(addr);
+        let target = format!("{} and {url}", path.display());
+        let start = |message: String| VizError::Start {
+            target: target.clone(),
+            message,
+        };
+        let uri: ProxyUri = url.parse().map_err(|e| start(format!("{e}")))?;
+        let file = re_sdk::sink::FileSink::new(path).map_err(|e| start(e.to_string()))?;
+        let stream = builder()
+            .set_sinks((file, re_sdk::sink::GrpcSink::new(uri)))
+            .map_err(|e| start(e.to_string()))?;
         Ok(Self::start(stream, target, options))
     }
 
@@ -186,7 +205,7 @@ impl Recorder {
             last_link_s: BTreeMap::new(),
             last_link_pose: BTreeMap::new(),
             trace: Default::default(),
-            world_from_trachea_set: false,
+            world_from_trachea: None,
             warned_no_trachea: false,
             finished: false,
         };
@@ -228,6 +247,12 @@ impl Recorder {
         if sim_time_s.is_finite() {
             self.with(|st, _| st.sim_time_s = sim_time_s);
         }
+    }
+
+    /// The rate (Hz of sim time) at which link poses are logged
+    /// ([`RecorderOptions::link_rate_hz`]).
+    pub fn link_rate_hz(&self) -> f64 {
+        self.with(|st, _| st.options.link_rate_hz)
     }
 
     /// The current `sim_time` (s).
@@ -310,6 +335,17 @@ fn builder() -> RecordingStreamBuilder {
 }
 
 /// `host:port` → `rerun+http://host:port/proxy`; full URLs pass through.
+/// Creates the folder a recording file goes into.
+fn make_parent(path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| VizError::Folder {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
+    Ok(())
+}
+
 pub(crate) fn grpc_url(addr: &str) -> String {
     if addr.contains("://") {
         addr.to_owned()

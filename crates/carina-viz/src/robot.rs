@@ -55,8 +55,10 @@ pub fn link_shapes_from_urdf(robot: &urdf_rs::Robot) -> (Vec<LinkShape>, usize) 
 /// The trace keeps a tip position only this far (m) from the last one it kept.
 pub const TRACE_STEP_M: f64 = 0.0005;
 
-/// A link whose pose moved less than this (m, and rad) since its last row is not logged again.
-pub const LINK_STILL_M: f64 = 1e-6;
+/// A link whose pose moved less than this (m, and rad) since its last row is not logged again:
+/// a hundredth of a millimetre, far below what a viewer shows, and above the micrometre
+/// jitter of a servo holding position.
+pub const LINK_STILL_M: f64 = 1e-5;
 
 /// The tool tip's trace in the current cycle.
 #[derive(Debug, Default)]

@@ -237,6 +237,7 @@ impl SimCell {
             last_energized_tip_in_trachea: None,
             slow_energized_s: 0.0,
             tip_track: None,
+            samples: None,
             lateral_load_n: 0.0,
         };
         cell.refresh_state()?;

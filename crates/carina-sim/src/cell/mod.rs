@@ -4,6 +4,7 @@ mod build;
 mod hooks;
 pub mod jaws;
 pub mod motion;
+pub mod samples;
 mod step;
 pub mod world;
 
@@ -12,6 +13,7 @@ pub use build::{
     default_gripper_base,
 };
 pub use hooks::{PairFilter, adjacent_links};
+pub use samples::CellSample;
 
 use crate::robot::{PhysRobot, ServoGains};
 use carina_core::scene::{CauteryConfig, InjectedErrors};
@@ -192,6 +194,8 @@ pub struct SimCell {
     /// How long the energized tip has been slower than the kerf model's clamp (s).
     slow_energized_s: f64,
     tip_track: Option<Vec<(f64, Point3<f64>)>>,
+    /// Configuration samples for a recording ([`SimCell::record_samples`]).
+    samples: Option<samples::SampleTrack>,
     lateral_load_n: f64,
 }
 

@@ -45,6 +45,7 @@ impl SimCell {
         self.check_contacts();
         self.cautery_step()?;
         self.refresh_tissue_collider(false);
+        self.push_sample_if_due(false);
         Ok(())
     }
 

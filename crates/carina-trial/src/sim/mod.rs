@@ -308,11 +308,15 @@ fn run_scene_inner(
     // The rerun recording, beside the other writers: failing to start or write it loses
     // nothing else and is reported like a lost capture.
     let (mut recording, mut recording_error) = (None, None);
-    if opts.record {
-        match record::SimRecording::start(&out, &backend, &camera, &expert, goal, cfg.power_w) {
-            Ok(r) => recording = Some(r),
-            Err(e) => recording_error = Some(format!("starting the recording: {e}")),
-        }
+    let started = crate::open_recorder(opts, &out).map(|r| {
+        r.and_then(|r| {
+            record::SimRecording::start(r, &scene, &backend, &camera, &expert, goal, cfg.power_w)
+        })
+    });
+    match started {
+        Some(Ok(r)) => recording = Some(r),
+        Some(Err(e)) => recording_error = Some(format!("starting the recording: {e}")),
+        None => {}
     }
     let mut keeper = RecordKeeper::default();
     let mut observers = Observers::new().with(&mut keeper);

@@ -6,14 +6,16 @@
 
 use super::expert::SimExpert;
 use super::truth::LabeledCamera;
+use crate::robots::{CellPose, CellRobots, CellUrdfs};
+use carina_core::scene::Scene;
 use carina_core::{LabeledBox, RgbdFrame};
 use carina_perception::Segmentation;
 use carina_planner::PlannedPath;
-use carina_sim::SimBackend;
+use carina_sim::{ArmId, CellSample, SimBackend};
 use carina_surface::FittedSurface;
 use carina_tissue::{CutGoal, Material, TissueModel};
 use carina_viz::{Clocked, Recorder, TissueMaterial};
-use carina_workflow::{CycleRecord, Observer, Stage};
+use carina_workflow::{CycleRecord, Observer, Stage, ToolCheckRecord};
 use nalgebra::Point3;
 use std::path::Path;
 
@@ -29,6 +31,8 @@ pub struct SimRecording<'a> {
     goal: CutGoal,
     /// The cautery power of the cut (W): the workflow energizes at it for the whole resect.
     cut_power_w: f64,
+    /// The robots, drawn from the cell's samples at the recorder's link rate.
+    robots: CellRobots,
     /// Expert lines already logged.
     expert_lines: usize,
     /// The first error of a part the recorder does not keep itself (the label images).
@@ -36,18 +40,24 @@ pub struct SimRecording<'a> {
 }
 
 impl<'a> SimRecording<'a> {
-    /// Starts `out/recording.rrd` and logs the trachea frame and the pre-procedure tissue.
+    /// Starts recording into `recorder` (see [`crate::TrialOptions::record`]): logs the
+    /// trachea frame, the robots' shapes and the pre-procedure tissue; the cell samples its
+    /// configuration for the robots from now on.
     pub fn start(
-        out: &Path,
+        recorder: Recorder,
+        scene: &Scene,
         backend: &'a SimBackend,
         camera: &'a LabeledCamera,
         expert: &'a SimExpert<'a>,
         goal: CutGoal,
         cut_power_w: f64,
     ) -> carina_viz::Result<Self> {
-        let recorder = Recorder::to_file(out.join(crate::RECORDING_FILE))?;
         let world_from_trachea = backend.with_cell(|c| c.tissue().world_from_trachea());
         recorder.set_world_from_trachea(&world_from_trachea);
+        let robots = cell_robots(scene, backend)?;
+        robots.log_geometry(&recorder);
+        let rate_hz = recorder.link_rate_hz();
+        backend.with_cell(|c| c.record_samples(Some(rate_hz)));
         let r = Self {
             clocked: recorder.clocked(&backend.clock),
             recorder,
@@ -56,6 +66,7 @@ impl<'a> SimRecording<'a> {
             expert,
             goal,
             cut_power_w,
+            robots,
             expert_lines: 0,
             error: None,
         };
@@ -65,6 +76,8 @@ impl<'a> SimRecording<'a> {
 
     /// Ends the recording; the first error any part of it met, as the trial reports it.
     pub fn finish(self) -> Option<String> {
+        self.log_robots();
+        self.backend.with_cell(|c| c.record_samples(None));
         let finished = crate::finish_recording(&self.recorder);
         self.error
             .map(|e| format!("writing the recording: {e}"))
@@ -78,6 +91,18 @@ impl<'a> SimRecording<'a> {
         for (m, pts) in &points {
             self.recorder.log_tissue(*m, pts, voxel_m);
         }
+    }
+
+    /// The robots at every configuration sampled since the last call, each at its sim time;
+    /// the recorder's time is left as it was.
+    fn log_robots(&self) {
+        let samples = self.backend.with_cell(|c| c.take_samples());
+        let now = self.recorder.sim_time_s();
+        for s in &samples {
+            self.recorder.set_sim_time_s(s.time_s);
+            self.robots.log_pose(&self.recorder, &cell_pose(s));
+        }
+        self.recorder.set_sim_time_s(now);
     }
 
     /// The tip track of the cut just made: the tip at its sample times, the power on, and the
@@ -110,6 +135,38 @@ impl<'a> SimRecording<'a> {
                 .log_event(&format!("simulated expert: {line}"));
         }
         self.expert_lines = lines.len();
+    }
+}
+
+/// The cell's robots from the scene's URDFs, standing where the cell put them (true poses).
+fn cell_robots(scene: &Scene, backend: &SimBackend) -> carina_viz::Result<CellRobots> {
+    let ur10e = scene.resolve(&scene.robots.ur10e.urdf);
+    let ur5 = scene.resolve(&scene.robots.ur5.urdf);
+    let mount = scene.resolve(&scene.camera.mount_urdf);
+    let tool = scene.resolve(Path::new(carina_sim::cell::CAUTERY_URDF));
+    let gripper = scene.resolve(Path::new(carina_sim::cell::GRIPPER_URDF));
+    backend.with_cell(|c| {
+        let urdfs = CellUrdfs {
+            ur10e: &ur10e,
+            ur5: &ur5,
+            tool: &tool,
+            camera_mount: Some(&mount),
+            gripper: Some((&gripper, c.world_from_gripper_base())),
+        };
+        CellRobots::load(
+            urdfs,
+            (c.kinematics(ArmId::Ur10e), c.world_from_base(ArmId::Ur10e)),
+            (c.kinematics(ArmId::Ur5), c.world_from_base(ArmId::Ur5)),
+        )
+    })
+}
+
+fn cell_pose(s: &CellSample) -> CellPose {
+    CellPose {
+        ur10e_q_rad: s.ur10e_q_rad.clone(),
+        ur5_q_rad: s.ur5_q_rad.clone(),
+        world_from_tool_tip: s.world_from_tool_tip,
+        gripper_q_m: s.gripper_q_m,
     }
 }
 
@@ -153,6 +210,7 @@ fn tissue_points(t: &TissueModel) -> Vec<(TissueMaterial, Vec<Point3<f64>>)> {
 
 impl Observer for SimRecording<'_> {
     fn stage(&mut self, cycle: u32, stage: Stage) {
+        self.log_robots();
         self.clocked.stage(cycle, stage);
         if stage == Stage::Retract {
             self.log_cut_track();
@@ -161,6 +219,7 @@ impl Observer for SimRecording<'_> {
     }
 
     fn captured(&mut self, cycle: u32, image: u32, frame: &RgbdFrame) {
+        self.log_robots();
         self.clocked.captured(cycle, image, frame);
         if let Some(truth) = self.camera.latest()
             && let Err(e) =
@@ -172,6 +231,7 @@ impl Observer for SimRecording<'_> {
     }
 
     fn segmented(&mut self, cycle: u32, boxes: &[LabeledBox], segmentation: &Segmentation) {
+        self.log_robots();
         self.clocked.segmented(cycle, boxes, segmentation);
     }
 
@@ -182,11 +242,18 @@ impl Observer for SimRecording<'_> {
         path: &PlannedPath,
         predicted_next: Option<&PlannedPath>,
     ) {
+        self.log_robots();
         self.clocked.planned(cycle, surface, path, predicted_next);
         self.log_expert();
     }
 
+    fn tool_checked(&mut self, cycle: u32, frame: &RgbdFrame, check: &ToolCheckRecord) {
+        self.log_robots();
+        self.clocked.tool_checked(cycle, frame, check);
+    }
+
     fn cycle_done(&mut self, record: &CycleRecord) {
+        self.log_robots();
         self.clocked.cycle_done(record);
         let goal = self.goal;
         let (removed_pct, world_from_gripper, retraction_m) = self.backend.with_cell(|c| {

@@ -1,7 +1,9 @@
-//! The trial benchmark (`carina bench trial`): one scene end to end, `repeats` times without
-//! and with captures, reported as medians: wall time per stage (the workflow's own
+//! The trial benchmark (`carina bench trial`): one scene end to end, `repeats` times in each of
+//! three variants — plain (no captures, no recording), with the rerun recording, and with the
+//! captures written — reported as medians: wall time per stage (the workflow's own
 //! `stage_wall_s`), simulated time over wall time, imaging frames per second and physics steps
-//! per second.
+//! per second, and the recording's cost as the ratio of its wall time to the plain run's of the
+//! same repeat, with the file's size.
 //!
 //! **Physics steps** are the simulated time over the scene's `sim.dt_s`: the sim clock
 //! advances only by whole physics steps (`SimCell::time_s` = steps × dt), so this is the exact
@@ -40,6 +42,10 @@ pub struct BenchSpec {
 pub struct BenchRun {
     /// Captures written.
     pub captures: bool,
+    /// The rerun recording written.
+    pub record: bool,
+    /// Size of `recording.rrd` (bytes; 0 without).
+    pub recording_bytes: u64,
     /// Repeat (0-based).
     pub repeat: usize,
     /// The trial ran to its end.
@@ -58,11 +64,17 @@ pub struct BenchRun {
     pub stage_clock_s: BTreeMap<String, f64>,
 }
 
-/// The medians of one variant (with or without captures).
+/// The medians of one variant.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchVariant {
     /// Captures written.
     pub captures: bool,
+    /// The rerun recording written.
+    pub record: bool,
+    /// Size of `recording.rrd` (MB, median; 0 without).
+    pub recording_mb: f64,
+    /// Wall time over the plain run's of the same repeat (median; 1 for the plain variant).
+    pub wall_ratio_to_plain: f64,
     /// Runs measured.
     pub runs: usize,
     /// Every run completed.
@@ -102,13 +114,25 @@ pub struct BenchReport {
     pub cpus: usize,
     /// How the step count is had.
     pub steps_note: &'static str,
-    /// Without captures, then with.
+    /// Plain, with the recording, with captures.
     pub variants: Vec<BenchVariant>,
     /// Every run.
     pub runs: Vec<BenchRun>,
 }
 
 /// The motion stages (see the module docs).
+/// The variants `(captures, record)`, in order: plain, recording, captures.
+const VARIANTS: [(bool, bool); 3] = [(false, false), (false, true), (true, false)];
+
+fn variant_name(captures: bool, record: bool) -> &'static str {
+    match (captures, record) {
+        (false, false) => "plain",
+        (false, true) => "recording",
+        (true, false) => "captures",
+        (true, true) => "captures+recording",
+    }
+}
+
 const MOTION: [Stage; 4] = [
     Stage::ReachIn,
     Stage::Resect,
@@ -129,14 +153,14 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
     mkdir(&spec.out)?;
     let mut runs = Vec::new();
     for repeat in 0..spec.repeats.max(1) {
-        for captures in [false, true] {
-            let dir = spec.out.join(format!(
-                "{}_{repeat}",
-                if captures { "captures" } else { "no_captures" }
-            ));
+        for (captures, record) in VARIANTS {
+            let dir = spec
+                .out
+                .join(format!("{}_{repeat}", variant_name(captures, record)));
             let opts = TrialOptions {
                 cuts: spec.cuts,
                 captures,
+                record,
                 perception: spec.perception.clone(),
                 quiet: true,
                 ..TrialOptions::default()
@@ -151,8 +175,18 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
             let names = |m: &BTreeMap<Stage, f64>| -> BTreeMap<String, f64> {
                 m.iter().map(|(s, v)| (s.name().to_string(), *v)).collect()
             };
+            let rrd = dir.join(crate::RECORDING_FILE);
+            let recording_bytes = if record {
+                std::fs::metadata(&rrd)
+                    .map_err(|e| StudyError::io(&rrd, e))?
+                    .len()
+            } else {
+                0
+            };
             let run = BenchRun {
                 captures,
+                record,
+                recording_bytes,
                 repeat,
                 completed: w.completed,
                 wall_s: t.summary.wall_time_s,
@@ -167,21 +201,21 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
                     "run {}/{} ({}): {:.2} s wall, {:.1} s simulated",
                     repeat + 1,
                     spec.repeats.max(1),
-                    if captures { "captures" } else { "no captures" },
+                    variant_name(captures, record),
                     run.wall_s,
                     run.sim_s
                 );
             }
             runs.push(run);
-            if captures {
-                // The captures are the cost measured, not a result to keep.
+            if captures || record {
+                // The captures and the recording are the cost measured, not results to keep.
                 std::fs::remove_dir_all(&dir).map_err(|e| StudyError::io(&dir, e))?;
             }
         }
     }
-    let variants = [false, true]
+    let variants = VARIANTS
         .into_iter()
-        .map(|c| variant(&runs, c, dt))
+        .map(|(c, r)| variant(&runs, c, r, dt))
         .collect();
     let report = BenchReport {
         scene: spec.scene.display().to_string(),
@@ -201,8 +235,16 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
     Ok(report)
 }
 
-fn variant(runs: &[BenchRun], captures: bool, dt: f64) -> BenchVariant {
-    let rs: Vec<&BenchRun> = runs.iter().filter(|r| r.captures == captures).collect();
+fn variant(runs: &[BenchRun], captures: bool, record: bool, dt: f64) -> BenchVariant {
+    let rs: Vec<&BenchRun> = runs
+        .iter()
+        .filter(|r| r.captures == captures && r.record == record)
+        .collect();
+    let plain_wall = |repeat: usize| {
+        runs.iter()
+            .find(|p| p.repeat == repeat && !p.captures && !p.record)
+            .map_or(f64::NAN, |p| p.wall_s)
+    };
     let med = |f: &dyn Fn(&BenchRun) -> f64| median(rs.iter().map(|r| f(r)).collect());
     let stage = |r: &BenchRun, s: Stage| r.stage_wall_s.get(s.name()).copied().unwrap_or(0.0);
     let clock = |r: &BenchRun, s: Stage| r.stage_clock_s.get(s.name()).copied().unwrap_or(0.0);
@@ -218,6 +260,9 @@ fn variant(runs: &[BenchRun], captures: bool, dt: f64) -> BenchVariant {
     let first = rs.first();
     BenchVariant {
         captures,
+        record,
+        recording_mb: med(&|r| r.recording_bytes as f64 / 1e6),
+        wall_ratio_to_plain: med(&|r| r.wall_s / plain_wall(r.repeat)),
         runs: rs.len(),
         all_completed: rs.iter().all(|r| r.completed),
         wall_s: med(&|r| r.wall_s),
@@ -237,7 +282,7 @@ fn variant(runs: &[BenchRun], captures: bool, dt: f64) -> BenchVariant {
 }
 
 impl BenchReport {
-    /// The table printed on stdout.
+    /// The table printed on stdout: one column per variant.
     pub fn table(&self) -> String {
         let mut s = String::new();
         let runs = self.variants.first().map_or(0, |v| v.runs);
@@ -246,67 +291,49 @@ impl BenchReport {
             "carina bench trial: {}, {} cuts, perception {}, median of {runs} run(s) per column, {} CPU(s)",
             self.scene, self.cuts, self.perception, self.cpus
         );
-        let (Some(a), Some(b)) = (self.variants.first(), self.variants.get(1)) else {
-            return s;
-        };
-        let _ = writeln!(s, "{:<34} {:>14} {:>14}", "", "no captures", "captures");
-        let mut row = |k: &str, x: String, y: String| {
-            let _ = writeln!(s, "{k:<34} {x:>14} {y:>14}");
-        };
-        for name in a.stage_wall_s.keys() {
-            if name == "workflow_total" {
-                continue;
+        let vs = &self.variants;
+        let mut row = |k: &str, f: &dyn Fn(&BenchVariant) -> String| {
+            let _ = write!(s, "{k:<34}");
+            for v in vs {
+                let _ = write!(s, " {:>14}", f(v));
             }
-            let g = |v: &BenchVariant| v.stage_wall_s.get(name).copied().unwrap_or(0.0);
-            row(
-                &format!("wall s: {name}"),
-                format!("{:.3}", g(a)),
-                format!("{:.3}", g(b)),
-            );
+            s.push('\n');
+        };
+        row("", &|v| variant_name(v.captures, v.record).to_string());
+        let stage = |v: &BenchVariant, k: &str| v.stage_wall_s.get(k).copied().unwrap_or(0.0);
+        let names: Vec<&String> = vs.first().map_or(Vec::new(), |v| {
+            v.stage_wall_s
+                .keys()
+                .filter(|k| *k != "workflow_total")
+                .collect()
+        });
+        for name in names {
+            row(&format!("wall s: {name}"), &|v| {
+                format!("{:.3}", stage(v, name))
+            });
         }
-        let g = |v: &BenchVariant, k: &str| v.stage_wall_s.get(k).copied().unwrap_or(0.0);
-        row(
-            "wall s: all stages",
-            format!("{:.3}", g(a, "workflow_total")),
-            format!("{:.3}", g(b, "workflow_total")),
-        );
-        row(
-            "wall s: trial",
-            format!("{:.3}", a.wall_s),
-            format!("{:.3}", b.wall_s),
-        );
-        row(
-            "simulated s",
-            format!("{:.1}", a.sim_s),
-            format!("{:.1}", b.sim_s),
-        );
-        row(
-            "simulated / wall",
-            format!("{:.1}", a.sim_per_wall),
-            format!("{:.1}", b.sim_per_wall),
-        );
-        row("images", a.images.to_string(), b.images.to_string());
-        row(
-            "imaging frames/s",
-            format!("{:.2}", a.imaging_fps),
-            format!("{:.2}", b.imaging_fps),
-        );
-        row(
-            "physics steps (sim time / dt)",
-            a.physics_steps.to_string(),
-            b.physics_steps.to_string(),
-        );
-        row(
-            "physics steps/s (whole trial)",
-            format!("{:.0}", a.steps_per_s),
-            format!("{:.0}", b.steps_per_s),
-        );
-        row(
-            "physics steps/s (motion stages)",
-            format!("{:.0}", a.motion_steps_per_s),
-            format!("{:.0}", b.motion_steps_per_s),
-        );
-        if !(a.all_completed && b.all_completed) {
+        row("wall s: all stages", &|v| {
+            format!("{:.3}", stage(v, "workflow_total"))
+        });
+        row("wall s: trial", &|v| format!("{:.3}", v.wall_s));
+        row("wall / plain (same repeat)", &|v| {
+            format!("{:.3}", v.wall_ratio_to_plain)
+        });
+        row("recording.rrd MB", &|v| format!("{:.2}", v.recording_mb));
+        row("simulated s", &|v| format!("{:.1}", v.sim_s));
+        row("simulated / wall", &|v| format!("{:.1}", v.sim_per_wall));
+        row("images", &|v| v.images.to_string());
+        row("imaging frames/s", &|v| format!("{:.2}", v.imaging_fps));
+        row("physics steps (sim time / dt)", &|v| {
+            v.physics_steps.to_string()
+        });
+        row("physics steps/s (whole trial)", &|v| {
+            format!("{:.0}", v.steps_per_s)
+        });
+        row("physics steps/s (motion stages)", &|v| {
+            format!("{:.0}", v.motion_steps_per_s)
+        });
+        if !vs.iter().all(|v| v.all_completed) {
             let _ = writeln!(s, "note: not every run completed (see bench_trial.json)");
         }
         s
