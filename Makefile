@@ -45,7 +45,7 @@ screenshot: $(STAMP)
 	$(CARGO) test --workspace --no-run -q
 	rm -rf $(SHOT_DIR)
 	$(CARINA_TEST_BIN) trial $(SCENE) --perception truth --cuts 2 --out $(SHOT_DIR)/trial
-	crates/carina-viz/scripts/screenshot.sh $(SHOT_DIR)/trial/recording.rrd $(SHOT_DIR)/viewer.png 20
+	crates/carina-viz/scripts/screenshot.sh $(SHOT_DIR)/trial/recording.rrd $(SHOT_DIR)/viewer.png 30
 	$(PY) crates/carina-viz/scripts/check_screenshot.py $(SHOT_DIR)/viewer.png
 
 lint:

@@ -68,6 +68,9 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         ("metrics/energized_s", "=", cuts),
         ("metrics/images", "=", cuts),
         ("metrics/tumor_removed_pct", "=", cuts),
+        // scored against the sim's labels, per segmentation
+        ("metrics/tumor_mask_iou", ">=", cuts),
+        ("metrics/trachea_mask_iou", ">=", cuts),
         ("metrics/gripper_retraction_mm", "=", cuts),
         // no self-supervision in the first cycle
         ("metrics/self_supervision_rmse_mm", "=", cuts - 1),

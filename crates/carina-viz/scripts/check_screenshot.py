@@ -5,11 +5,11 @@ still-loading viewer:
     check_screenshot.py SHOT.png [--min-robot-pct P] [--min-colours N]
 
 * the screenshot is at least 800 x 600;
-* at least P % (default 0.2) of its pixels have the hue of the arms' URDF blue (`ur_blue`,
+* at least P % (default 0.5) of its pixels have the hue of the arms' URDF blue (`ur_blue`,
   0.25 0.55 0.80: hue 205 deg), shaded: hue 195-215 deg, saturation 0.35-0.9, value >= 0.35 —
-  the viewer's chrome is grey, so these pixels come from the robots drawn in 3D, the tool and
-  its image;
-* at least N (default 2000) distinct colours: images, shading and plots, not flat panels.
+  the viewer's chrome is grey but for its blue selection highlight (0.26 % of an empty
+  viewer's welcome page), so the rest come from the robots drawn in 3D, the tool and its image;
+* at least N (default 4000) distinct colours: images, shading and plots, not flat panels.
 
 Prints the figures; exit status 0 when both hold, 1 otherwise. Uses Pillow and numpy (both come
 with rerun-sdk in the project's .venv).
@@ -28,8 +28,8 @@ from PIL import Image
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("shot", type=Path)
-    ap.add_argument("--min-robot-pct", type=float, default=0.2)
-    ap.add_argument("--min-colours", type=int, default=2000)
+    ap.add_argument("--min-robot-pct", type=float, default=0.5)
+    ap.add_argument("--min-colours", type=int, default=4000)
     args = ap.parse_args()
     if not args.shot.is_file():
         print(f"check_screenshot: {args.shot} does not exist", file=sys.stderr)

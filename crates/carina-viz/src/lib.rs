@@ -42,7 +42,8 @@
 //!                               self_supervision_rmse_mm, energized_s, cut_x_mm, cut_length_mm,
 //!                               trachea_points, tumor_points, images, interventions (per
 //!                               cycle), cautery_power_w, gripper_retraction_mm,
-//!                               tumor_removed_pct, tool_offset_mm (per tool check), and whatever [`Recorder::log_metric`] adds
+//!                               tumor_removed_pct, tool_offset_mm (per tool check),
+//!                               trachea_mask_iou / tumor_mask_iou (sim, per segmentation), and whatever [`Recorder::log_metric`] adds
 //! ```
 //!
 //! Class ids of images and boxes are the simulator's label codes ([`classes`]).

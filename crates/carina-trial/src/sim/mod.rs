@@ -314,7 +314,10 @@ fn run_scene_inner(
         })
     });
     match started {
-        Some(Ok(r)) => recording = Some(r),
+        Some(Ok(r)) => {
+            truth.recorder = Some(r.recorder().clone());
+            recording = Some(r);
+        }
         Some(Err(e)) => recording_error = Some(format!("starting the recording: {e}")),
         None => {}
     }

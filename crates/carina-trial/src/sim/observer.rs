@@ -43,6 +43,9 @@ pub struct TruthObserver<'a> {
     pub truths: Vec<CycleTruth>,
     /// Print nothing (the removal so far is printed after each cycle otherwise).
     pub quiet: bool,
+    /// The run's recording, where the scores against the truth go as scalars as they are
+    /// made (the mask IoUs of each segmentation).
+    pub recorder: Option<carina_viz::Recorder>,
     /// `trachea_true_from_trachea_seen`: where a point the camera places in the plan's frame
     /// truly is (the estimated calibration's error, known here, never to the workflow).
     true_from_seen: carina_core::Pose,
@@ -70,6 +73,7 @@ impl<'a> TruthObserver<'a> {
             replay_error: None,
             truths: Vec::new(),
             quiet: false,
+            recorder: None,
             true_from_seen: {
                 let w = backend.with_cell(|c| {
                     c.actual_world_from_camera() * c.estimated_world_from_camera().inverse()
@@ -147,6 +151,15 @@ impl Observer for TruthObserver<'_> {
         r.tumor_box_iou = b_tu
             .zip(box_of(boxes, DetectionClass::Tumor))
             .map(|(t, d)| box_iou(&t, &d.bbox));
+        let (tr, tu) = (r.trachea_mask_iou, r.tumor_mask_iou);
+        if let Some(rec) = &self.recorder {
+            // At the time the recording's own hook, earlier in the list, set.
+            for (name, v) in [("trachea_mask_iou", tr), ("tumor_mask_iou", tu)] {
+                if let Some(v) = v {
+                    rec.log_metric(name, v);
+                }
+            }
+        }
     }
 
     fn planned(

@@ -74,6 +74,11 @@ impl<'a> SimRecording<'a> {
         Ok(r)
     }
 
+    /// The recorder (for other observers that log into the same recording).
+    pub fn recorder(&self) -> &Recorder {
+        &self.recorder
+    }
+
     /// Ends the recording; the first error any part of it met, as the trial reports it.
     pub fn finish(self) -> Option<String> {
         self.log_robots();

@@ -52,6 +52,10 @@ pub struct BenchRun {
     pub completed: bool,
     /// Wall time of the whole trial, cell building and result writing included (s).
     pub wall_s: f64,
+    /// CPU time of the process over the trial, all threads (user + system, s; Linux
+    /// `/proc/self/stat`, else `None`). Less sensitive than wall time to what else the
+    /// machine runs, and it counts the recorder's background encoding too.
+    pub cpu_s: Option<f64>,
     /// Simulated time (s).
     pub sim_s: f64,
     /// Snapshots taken.
@@ -75,6 +79,8 @@ pub struct BenchVariant {
     pub recording_mb: f64,
     /// Wall time over the plain run's of the same repeat (median; 1 for the plain variant).
     pub wall_ratio_to_plain: f64,
+    /// CPU time over the plain run's of the same repeat (median; NaN where unmeasured).
+    pub cpu_ratio_to_plain: f64,
     /// Runs measured.
     pub runs: usize,
     /// Every run completed.
@@ -165,6 +171,7 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
                 quiet: true,
                 ..TrialOptions::default()
             };
+            let cpu0 = process_cpu_s();
             let t = sim::run_scene(
                 scene.clone(),
                 &spec.scene.display().to_string(),
@@ -175,6 +182,7 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
             let names = |m: &BTreeMap<Stage, f64>| -> BTreeMap<String, f64> {
                 m.iter().map(|(s, v)| (s.name().to_string(), *v)).collect()
             };
+            let cpu_s = process_cpu_s().zip(cpu0).map(|(b, a)| b - a);
             let rrd = dir.join(crate::RECORDING_FILE);
             let recording_bytes = if record {
                 std::fs::metadata(&rrd)
@@ -190,6 +198,7 @@ pub fn run(spec: &BenchSpec) -> Result<BenchReport> {
                 repeat,
                 completed: w.completed,
                 wall_s: t.summary.wall_time_s,
+                cpu_s,
                 sim_s: t.summary.sim_time_s,
                 images: w.images,
                 physics_steps: (t.summary.sim_time_s / dt).round() as u64,
@@ -240,11 +249,12 @@ fn variant(runs: &[BenchRun], captures: bool, record: bool, dt: f64) -> BenchVar
         .iter()
         .filter(|r| r.captures == captures && r.record == record)
         .collect();
-    let plain_wall = |repeat: usize| {
+    let plain = |repeat: usize| {
         runs.iter()
             .find(|p| p.repeat == repeat && !p.captures && !p.record)
-            .map_or(f64::NAN, |p| p.wall_s)
     };
+    let plain_wall = |repeat: usize| plain(repeat).map_or(f64::NAN, |p| p.wall_s);
+    let plain_cpu = |repeat: usize| plain(repeat).and_then(|p| p.cpu_s).unwrap_or(f64::NAN);
     let med = |f: &dyn Fn(&BenchRun) -> f64| median(rs.iter().map(|r| f(r)).collect());
     let stage = |r: &BenchRun, s: Stage| r.stage_wall_s.get(s.name()).copied().unwrap_or(0.0);
     let clock = |r: &BenchRun, s: Stage| r.stage_clock_s.get(s.name()).copied().unwrap_or(0.0);
@@ -263,6 +273,7 @@ fn variant(runs: &[BenchRun], captures: bool, record: bool, dt: f64) -> BenchVar
         record,
         recording_mb: med(&|r| r.recording_bytes as f64 / 1e6),
         wall_ratio_to_plain: med(&|r| r.wall_s / plain_wall(r.repeat)),
+        cpu_ratio_to_plain: med(&|r| r.cpu_s.unwrap_or(f64::NAN) / plain_cpu(r.repeat)),
         runs: rs.len(),
         all_completed: rs.iter().all(|r| r.completed),
         wall_s: med(&|r| r.wall_s),
@@ -319,6 +330,9 @@ impl BenchReport {
         row("wall / plain (same repeat)", &|v| {
             format!("{:.3}", v.wall_ratio_to_plain)
         });
+        row("cpu / plain (same repeat)", &|v| {
+            format!("{:.3}", v.cpu_ratio_to_plain)
+        });
         row("recording.rrd MB", &|v| format!("{:.2}", v.recording_mb));
         row("simulated s", &|v| format!("{:.1}", v.sim_s));
         row("simulated / wall", &|v| format!("{:.1}", v.sim_per_wall));
@@ -340,10 +354,45 @@ impl BenchReport {
     }
 }
 
+/// CPU time (user + system) of this process so far, all threads (s): fields 14 and 15 of
+/// `/proc/self/stat`, in clock ticks of 1/100 s (Linux's `USER_HZ`). `None` elsewhere.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i)?.parse::<f64>().ok();
+    // `rest` starts at field 3, so fields 14 and 15 are its 12th and 13th.
+    Some((ticks(11)? + ticks(12)?) / 100.0)
+}
+
 /// The default output folder of `carina bench trial` for `scene`.
 pub fn default_out(scene: &Path) -> PathBuf {
     let stem = scene
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().to_string());
     PathBuf::from("sim_results").join(format!("bench_trial_{stem}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn process_cpu_time_counts_work_done() {
+        let Some(a) = process_cpu_s() else {
+            assert!(
+                !cfg!(target_os = "linux"),
+                "/proc/self/stat unreadable on Linux"
+            );
+            return;
+        };
+        let t0 = std::time::Instant::now();
+        let mut x = 0u64;
+        while t0.elapsed().as_secs_f64() < 0.3 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        let b = process_cpu_s().unwrap();
+        assert!(b - a >= 0.15, "{a} -> {b} s after 0.3 s of busy work ({x})");
+    }
 }
