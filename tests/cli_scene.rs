@@ -233,6 +233,56 @@ fn scene_check_loads_the_arms_and_the_model_as_a_trial_does() {
     );
 }
 
+/// A copy of model_1 in a temporary `scenes/` beside a copy of the shipped `urdf/`, whose
+/// gripper (read from `../urdf/gripper.urdf`, not named by the scene) is `gripper`.
+fn cell_with_gripper(gripper: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let (scenes, urdf) = (dir.path().join("scenes"), dir.path().join("urdf"));
+    std::fs::create_dir_all(&scenes).unwrap();
+    std::fs::create_dir_all(&urdf).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf");
+    for e in std::fs::read_dir(&shipped).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), urdf.join(e.file_name())).unwrap();
+    }
+    std::fs::write(urdf.join("gripper.urdf"), gripper).unwrap();
+    let file = scenes.join("model_1.toml");
+    std::fs::copy(scene("model_1.toml"), &file).unwrap();
+    (dir, file)
+}
+
+#[test]
+fn a_gripper_whose_jaws_hold_nothing_fails_scene_check_and_the_trial() {
+    let shipped =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/gripper.urdf"))
+            .unwrap();
+    // Both jaws on the same side of the grip point: there is no gap between them to hold.
+    let bad = shipped.replace("xyz=\"-0.03 -0.004 0.02\"", "xyz=\"-0.03 0.003 0.02\"");
+    assert_ne!(bad, shipped);
+    let (_dir, file) = cell_with_gripper(&bad);
+    let f = file.to_str().unwrap();
+    let o = carina(&["scene", "check", f]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("gripper.urdf") && t.contains("gripper_jaw_left") && t.contains("overlap"),
+        "{t}"
+    );
+    let out = tempfile::tempdir().unwrap();
+    let o = carina(&[
+        "trial",
+        f,
+        "--perception",
+        "truth",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(t.contains("gripper.urdf") && t.contains("overlap"), "{t}");
+    assert!(!t.contains("panicked"), "{t}");
+}
+
 #[test]
 fn missing_scene_file_is_named() {
     let o = carina(&["scene", "check", "scenes/does_not_exist.toml"]);

@@ -97,6 +97,16 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
                 &mut problems,
             );
         }
+        // The box between the jaws, which the sim reads to know what the gripper holds.
+        if let Some(g) = gripper_r
+            && let Err(e) =
+                carina_sim::cell::jaws::jaw_hold_in_gripper_base(g, &gripper, "gripper_base")
+        {
+            problems.push(at(
+                "<the gripper, next to the scene's folder>",
+                e.to_string(),
+            ));
+        }
         if let Some(g) = gripper_r
             && !g.joints.iter().any(|j| j.name == GRIPPER_JOINT)
         {

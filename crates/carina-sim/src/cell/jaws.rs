@@ -101,4 +101,60 @@ mod tests {
             "{h}"
         );
     }
+
+    /// The shipped gripper with `edit` applied to its text, parsed as if from `bad.urdf`.
+    fn edited(edit: impl Fn(&str) -> String) -> (Robot, std::path::PathBuf) {
+        let path = carina_core::fixtures::urdf_path("gripper.urdf");
+        let text = edit(&std::fs::read_to_string(&path).unwrap());
+        let bad = std::path::PathBuf::from("bad_gripper.urdf");
+        (carina_kinematics::parse_robot(&text, &bad).unwrap(), bad)
+    }
+
+    fn error_of(edit: impl Fn(&str) -> String) -> String {
+        let (robot, path) = edited(edit);
+        jaw_hold_in_gripper_base(&robot, &path, "gripper_base")
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_bad_gripper_is_an_error_naming_the_file_and_the_jaw() {
+        // A jaw missing (renamed, with its joint).
+        let e = error_of(|t| t.replace("gripper_jaw_right", "gripper_finger_right"));
+        assert!(
+            e.contains("bad_gripper.urdf")
+                && e.contains("gripper_jaw_right")
+                && e.contains("missing"),
+            "{e}"
+        );
+        // A jaw whose collision is a cylinder, not a box.
+        let e = error_of(|t| {
+            let right = t.find("<link name=\"gripper_jaw_right\">").unwrap();
+            let (head, tail) = t.split_at(right);
+            let tail = tail.replacen(
+                "<collision>\n      <origin xyz=\"0 0 -0.0125\" rpy=\"0 0 0\"/>\n      <geometry><box size=\"0.006 0.004 0.025\"/></geometry>",
+                "<collision>\n      <origin xyz=\"0 0 -0.0125\" rpy=\"0 0 0\"/>\n      <geometry><cylinder radius=\"0.002\" length=\"0.025\"/></geometry>",
+                1,
+            );
+            format!("{head}{tail}")
+        });
+        assert!(
+            e.contains("bad_gripper.urdf")
+                && e.contains("gripper_jaw_right")
+                && e.contains("<box>"),
+            "{e}"
+        );
+        // Jaws that overlap (both on the same side).
+        let e = error_of(|t| t.replace("xyz=\"-0.03 -0.004 0.02\"", "xyz=\"-0.03 0.003 0.02\""));
+        assert!(
+            e.contains("bad_gripper.urdf") && e.contains("overlap"),
+            "{e}"
+        );
+        // Jaws apart along x: they do not face each other.
+        let e = error_of(|t| t.replace("xyz=\"-0.03 -0.004 0.02\"", "xyz=\"0.03 -0.004 0.02\""));
+        assert!(
+            e.contains("bad_gripper.urdf") && e.contains("do not face"),
+            "{e}"
+        );
+    }
 }
