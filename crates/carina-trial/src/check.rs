@@ -3,8 +3,9 @@
 //! a trial at load time — the scene itself (syntax, fields, ranges), every URDF the simulated
 //! cell reads (parsed within the URDF bounds of `carina-kinematics`), the arm chains and tool
 //! transforms built from them (UR DH structure, six limited joints), the home joints against
-//! the URDF limits, the gripper's stage joint, and the perception model file (its structure,
-//! interface and metadata, as checked before ONNX Runtime sees it).
+//! the URDF limits, the gripper's stage joint and the box between its jaws, the electrode the
+//! tool check fits, and the perception model file (its structure, interface and metadata, as
+//! checked before ONNX Runtime sees it).
 
 use crate::model_path;
 use carina_core::scene::ToolCheckMode;
