@@ -50,7 +50,7 @@ impl SimCell {
         let Some(every) = self.samples.as_ref().map(|t| t.every_steps) else {
             return;
         };
-        if !now && self.step % every != 0 {
+        if !now && !self.step.is_multiple_of(every) {
             return;
         }
         let s = CellSample {
