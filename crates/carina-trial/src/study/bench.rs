@@ -380,13 +380,12 @@ mod tests {
 
     #[test]
     fn process_cpu_time_counts_work_done() {
-        let Some(a) = process_cpu_s() else {
-            assert!(
-                !cfg!(target_os = "linux"),
-                "/proc/self/stat unreadable on Linux"
-            );
+        let read = process_cpu_s();
+        if !cfg!(target_os = "linux") {
+            assert!(read.is_none(), "only Linux has /proc/self/stat");
             return;
-        };
+        }
+        let a = read.expect("/proc/self/stat is readable on Linux");
         let t0 = std::time::Instant::now();
         let mut x = 0u64;
         while t0.elapsed().as_secs_f64() < 0.3 {
