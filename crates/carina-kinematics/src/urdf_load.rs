@@ -106,6 +106,7 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Robot> {
             message = format!("{message} ({at})");
         } else if !message.starts_with("line ")
             && let Some(at) = crate::xml_check::locate_bad_number(text)
+                .or_else(|| crate::xml_check::locate_quoted_value(text, &message))
         {
             message = format!("{message} ({at})");
         }

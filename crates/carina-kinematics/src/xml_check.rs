@@ -53,7 +53,6 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
         } else if rest.starts_with(b"<?") {
             find(b"?>")
         } else if rest.starts_with(b"<!") {
-            let (l, c) = line_col(text, start);
             let decl: String = text[start..]
                 .chars()
                 .take(9)
@@ -61,6 +60,9 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
                 .to_ascii_uppercase();
             let end = tag_end(bytes, start).unwrap_or(bytes.len());
             if decl.starts_with("<!ENTITY") || bytes[start..end].contains(&b'[') {
+                // Located only here: a line count from the start for every declaration
+                // would make a text of many `<!` quadratic.
+                let (l, c) = line_col(text, start);
                 return Some(format!(
                     "line {l}, column {c}: document type definitions and entity declarations are not accepted in URDF (limit: no DTD, no `<!ENTITY`)"
                 ));
@@ -171,6 +173,20 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
     })
 }
 
+/// Locates a value the URDF deserializer quotes without a position (`invalid type: string
+/// "camera_body", expected a sequence`): `line L, column C: the value `camera_body``, at its
+/// first occurrence in `text`, or `None` when the message quotes no value found there.
+pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
+    let (_, after) = message.split_once(" \"")?;
+    let (value, _) = after.split_once('"')?;
+    if value.is_empty() {
+        return None;
+    }
+    let at = text.find(value)?;
+    let (l, c) = line_col(text, at);
+    Some(format!("line {l}, column {c}: the value `{value}`"))
+}
+
 /// URDF attributes whose value is one or more numbers.
 const NUMERIC_ATTRIBUTES: [&str; 19] = [
     "xyz", "rpy", "lower", "upper", "effort", "velocity", "value", "radius", "length", "size",
@@ -209,6 +225,21 @@ pub(crate) fn locate_bad_number(text: &str) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_quoted_value_is_located_and_an_absent_one_is_not() {
+        let text = "<robot>\n  <joint name=\"j\">\n    <parent link=\"camera_body\"/>";
+        let m = "custom: invalid type: string \"camera_body\", expected a sequence";
+        assert_eq!(
+            locate_quoted_value(text, m).as_deref(),
+            Some("line 3, column 19: the value `camera_body`")
+        );
+        assert_eq!(
+            locate_quoted_value(text, "invalid type: string \"nope\""),
+            None
+        );
+        assert_eq!(locate_quoted_value(text, "no quotes here"), None);
+    }
 
     #[test]
     fn finds_mismatched_and_unclosed_tags() {
