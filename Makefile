@@ -72,14 +72,16 @@ models: $(STAMP)
 	  --val $(CURDIR)/$(TRAIN_DATA)/val_s12 --test $(CURDIR)/datasets/synthetic_small \
 	  --out $(CURDIR)/models --cache $(CURDIR)/$(TRAIN_DATA)/cache
 
-# Independent oracles: each compares our code with a third-party implementation.
+# Independent oracles: each compares our code with a third-party implementation. They build in
+# the test profile, with the workspace's features, so that after `make test` nothing recompiles
+# but the example itself.
 oracle: $(STAMP)
 	@mkdir -p target/oracle
 	@for arm in ur10e ur5; do \
-	  $(CARGO) run -q -p carina-kinematics --example ik_dump -- $$arm 2000 > target/oracle/$$arm.txt && \
+	  $(CARGO) run --profile test -q -p carina-kinematics --example ik_dump -- $$arm 2000 > target/oracle/$$arm.txt && \
 	  $(PY) crates/carina-kinematics/tests/oracle_ur_analytic_ik.py $$arm target/oracle/$$arm.txt || exit 1; \
 	done
-	$(CARGO) test -q -p carina-ur --test ur_rtde_oracle -- --ignored
+	$(CARGO) test --workspace -q --test ur_rtde_oracle -- --ignored
 
 bench: $(STAMP)
 	$(CARGO) bench --workspace
@@ -87,12 +89,13 @@ bench: $(STAMP)
 # Long fuzz run of every reader of outside data (crates/carina-fuzz; see fuzz/README.md):
 # FUZZ_SECONDS per target (default 600), one test thread, nice 19, seed FUZZ_SEED (default 1;
 # give another to explore elsewhere: the seed is printed and logged, so any run can be
-# repeated); figures are appended to fuzz/stats.log, failing inputs saved in fuzz/crashes/.
+# repeated); figures are appended to fuzz/stats.log, failing inputs saved in fuzz/crashes/,
+# and each target's kept corpus rewritten in fuzz/corpus/<target>/ (at most 100 inputs of 4 KiB).
 # `make test` runs the brief pass: 1000 mutated inputs per target (CARINA_FUZZ_MUTATIONS), the same run on every machine.
 FUZZ_SECONDS ?= 600
 FUZZ_SEED ?= 1
 .PHONY: fuzz
 fuzz:
-	CARINA_FUZZ_SECONDS=$(FUZZ_SECONDS) CARINA_FUZZ_SEED=$(FUZZ_SEED) \
+	CARINA_FUZZ_SECONDS=$(FUZZ_SECONDS) CARINA_FUZZ_SEED=$(FUZZ_SEED) CARINA_FUZZ_SAVE_CORPUS=1 \
 	  CARINA_FUZZ_STATS=$(CURDIR)/fuzz/stats.log \
 	  nice -n 19 $(CARGO) test --release -q -p carina-fuzz --test fuzz -- --test-threads=1 --nocapture

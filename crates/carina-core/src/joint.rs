@@ -1,7 +1,21 @@
 //! Joint states, joint limits and time-parameterized joint trajectories.
 
-use crate::{CoreError, Result};
+use crate::{CoreError, Pose, Result};
 use serde::{Deserialize, Serialize};
+
+/// Where the cell's robots stand at one instant: both arms' joints, the electrode tip and the
+/// gripper stage (what a recording draws the robots from).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellPose {
+    /// Joint positions of the UR10e (rad).
+    pub ur10e_q_rad: Vec<f64>,
+    /// Joint positions of the UR5 (rad).
+    pub ur5_q_rad: Vec<f64>,
+    /// The electrode tip (world; on the sim, bending included).
+    pub world_from_tool_tip: Pose,
+    /// The gripper stage position (m).
+    pub gripper_q_m: f64,
+}
 
 /// Measured joint positions and velocities of one arm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

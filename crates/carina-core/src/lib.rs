@@ -27,7 +27,7 @@ pub use error::{CoreError, Result};
 pub use fk::ForwardKinematics;
 pub use frame::Frame;
 pub use image::{Box2, Mask};
-pub use joint::{JointLimits, JointState, Trajectory, TrajectoryPoint};
+pub use joint::{CellPose, JointLimits, JointState, Trajectory, TrajectoryPoint};
 pub use kerf::KerfModel;
 pub use label::LabelClass;
 pub use path::CutPath;

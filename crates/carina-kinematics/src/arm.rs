@@ -308,3 +308,9 @@ impl ForwardKinematics for ArmModel {
         self.fk(&q)
     }
 }
+
+/// The first six joint values of a state as the arrays the arm model takes (0 where the slice
+/// is shorter).
+pub fn q6(q: &[f64]) -> [f64; 6] {
+    std::array::from_fn(|i| q.get(i).copied().unwrap_or(0.0))
+}

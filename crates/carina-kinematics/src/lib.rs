@@ -30,7 +30,7 @@ pub mod ur_ik;
 pub mod urdf_load;
 mod xml_check;
 
-pub use arm::{ArmModel, ToolMount};
+pub use arm::{ArmModel, ToolMount, q6};
 pub use chain::{ChainElement, JointKind, JointLimit, SerialChain};
 pub use error::{KinematicsError, Result};
 pub use shapes::{

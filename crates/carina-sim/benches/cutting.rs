@@ -21,11 +21,7 @@ use std::time::{Duration, Instant};
 /// Sideways travel of one pass (m).
 const PASS_M: f64 = 0.008;
 
-fn q6(q: &[f64]) -> [f64; 6] {
-    let mut o = [0.0; 6];
-    o.copy_from_slice(&q[..6]);
-    o
-}
+use carina_kinematics::q6;
 
 /// Steps until the UR10e motion `id` ends (bounded); returns its status.
 fn run(cell: &mut SimCell, id: carina_hal::MotionId, max_s: f64) -> MotionStatus {

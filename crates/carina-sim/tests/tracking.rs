@@ -9,11 +9,7 @@ use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_sim::{ArmId, SimCell};
 use nalgebra::{Point3, Translation3, Vector3};
 
-fn q6(q: &[f64]) -> [f64; 6] {
-    let mut o = [0.0; 6];
-    o.copy_from_slice(&q[..6]);
-    o
-}
+use carina_kinematics::q6;
 
 /// Steps until the motion is terminal (bounded); returns its status.
 fn run(cell: &mut SimCell, id: carina_hal::MotionId, max_s: f64) -> MotionStatus {

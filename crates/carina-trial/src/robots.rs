@@ -2,23 +2,10 @@
 //! camera mount on their flanges, and the gripper on its rail, each drawn from its URDF's
 //! primitive visuals and posed from joint positions.
 
-use carina_core::Pose;
-use carina_kinematics::ArmModel;
+use carina_core::{CellPose, Pose};
+use carina_kinematics::{ArmModel, q6};
 use carina_viz::{RecordedRobot, Recorder};
 use std::path::Path;
-
-/// Where the cell's robots stand and how they are configured at one instant.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellPose {
-    /// Joint positions of the UR10e (rad).
-    pub ur10e_q_rad: Vec<f64>,
-    /// Joint positions of the UR5 (rad).
-    pub ur5_q_rad: Vec<f64>,
-    /// The electrode tip (world).
-    pub world_from_tool_tip: Pose,
-    /// The gripper stage position (m).
-    pub gripper_q_m: f64,
-}
 
 /// The URDFs a recording draws the cell from.
 #[derive(Debug, Clone, Copy)]
@@ -102,7 +89,7 @@ impl CellRobots {
     /// Logs every robot's link poses at the recorder's current time (rate-limited).
     pub fn log_pose(&self, recorder: &Recorder, pose: &CellPose) {
         let world_from_ur5_flange =
-            self.world_from_ur5_base * self.ur5_model.fk_flange(&to6(&pose.ur5_q_rad));
+            self.world_from_ur5_base * self.ur5_model.fk_flange(&q6(&pose.ur5_q_rad));
         recorder.log_robot_pose(&self.ur10e, &self.world_from_ur10e_base, &pose.ur10e_q_rad);
         recorder.log_robot_pose(&self.ur5, &self.world_from_ur5_base, &pose.ur5_q_rad);
         recorder.log_robot_pose(&self.tool, &pose.world_from_tool_tip, &[]);
@@ -113,11 +100,6 @@ impl CellRobots {
             recorder.log_robot_pose(g, world_from_gripper_base, &[pose.gripper_q_m]);
         }
     }
-}
-
-/// The first six values (0 where missing).
-fn to6(q: &[f64]) -> [f64; 6] {
-    std::array::from_fn(|i| q.get(i).copied().unwrap_or(0.0))
 }
 
 /// An observer drawing the robots at each workflow event from the arms' reported joint
@@ -164,7 +146,7 @@ impl<'a> RobotsAtEvents<'a> {
         self.recorder.set_sim_time_s(self.clock.now().as_secs_f64());
         let pose = CellPose {
             world_from_tool_tip: self.robots.world_from_ur10e_base
-                * self.ur10e_model.fk(&to6(&a.positions_rad)),
+                * self.ur10e_model.fk(&q6(&a.positions_rad)),
             ur10e_q_rad: a.positions_rad,
             ur5_q_rad: b.positions_rad,
             gripper_q_m: 0.0,

@@ -44,12 +44,17 @@ pub fn link_shapes_from_urdf(robot: &urdf_rs::Robot) -> (Vec<LinkShape>, usize) 
             link: e.link,
             link_from_shape: e.link_from_shape,
             geometry,
-            rgba: e.rgba.map_or(LINK_GREY, |c| {
-                c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
-            }),
+            rgba: rgba_u8(e.rgba),
         });
     }
     (shapes, skipped)
+}
+
+/// A URDF material colour (RGBA in [0, 1]) as 8-bit RGBA; [`LINK_GREY`] when there is none.
+pub(crate) fn rgba_u8(rgba: Option<[f64; 4]>) -> [u8; 4] {
+    rgba.map_or(LINK_GREY, |c| {
+        c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
+    })
 }
 
 /// The trace keeps a tip position only this far (m) from the last one it kept.

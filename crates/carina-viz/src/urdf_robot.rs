@@ -69,9 +69,7 @@ impl RecordedRobot {
                 link: link.to_owned(),
                 link_from_shape: s.pose,
                 geometry: s.shape,
-                rgba: s.rgba.map_or(crate::LINK_GREY, |c| {
-                    c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
-                }),
+                rgba: crate::robot::rgba_u8(s.rgba),
             })
             .collect();
         Self {

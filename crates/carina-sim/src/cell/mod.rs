@@ -18,7 +18,7 @@ pub use samples::CellSample;
 use crate::robot::{PhysRobot, ServoGains};
 use carina_core::scene::{CauteryConfig, InjectedErrors};
 use carina_core::{JointLimits, JointState, Pose};
-use carina_kinematics::ArmModel;
+use carina_kinematics::{ArmModel, q6};
 use carina_tissue::{GripperPull, JawHold, TissueModel};
 use motion::ArmMotion;
 use nalgebra::{Point3, Vector3};
@@ -359,14 +359,14 @@ impl SimCell {
     /// True `world_from_camera` (optical frame) from the UR5's actual joints.
     pub fn actual_world_from_camera(&self) -> Pose {
         let ur5 = self.arm(ArmId::Ur5);
-        let q = to6(&ur5.q);
+        let q = q6(&ur5.q);
         ur5.world_from_base * ur5.kin.fk(&q)
     }
 
     /// `world_from_camera` as the workflow would compute it: estimated calibration and the
     /// UR5's measured joints.
     pub fn estimated_world_from_camera(&mut self) -> Pose {
-        let q = to6(&self.measured_state(ArmId::Ur5).positions_rad);
+        let q = q6(&self.measured_state(ArmId::Ur5).positions_rad);
         let c = self.estimated_calibration();
         let ur5 = self.arm(ArmId::Ur5);
         c.world_from_ur5_base * ur5.kin.fk_flange(&q) * c.ur5_flange_from_camera
@@ -430,16 +430,7 @@ impl SimCell {
     /// joints.
     pub fn electrode_axis_world(&self) -> Vector3<f64> {
         let a = self.arm(ArmId::Ur10e);
-        let p = a.world_from_base * a.kin.fk(&to6(&a.q));
+        let p = a.world_from_base * a.kin.fk(&q6(&a.q));
         -(p.rotation * Vector3::z())
     }
-}
-
-/// First six values as an array (missing = 0).
-pub(crate) fn to6(q: &[f64]) -> [f64; 6] {
-    let mut out = [0.0; 6];
-    for (d, s) in out.iter_mut().zip(q) {
-        *d = *s;
-    }
-    out
 }

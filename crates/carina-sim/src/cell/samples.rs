@@ -2,21 +2,16 @@
 //! robots from (the physics steps at 240 Hz; a viewer needs a few tens of frames a second).
 
 use super::{ArmId, SimCell};
-use carina_core::Pose;
+use carina_core::CellPose;
 
 /// One sample of the cell's true configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellSample {
     /// Sim time (s).
     pub time_s: f64,
-    /// Actual joint positions (rad) of the UR10e and the UR5.
-    pub ur10e_q_rad: Vec<f64>,
-    /// Actual joint positions (rad) of the UR5.
-    pub ur5_q_rad: Vec<f64>,
-    /// The actual electrode tip (world, bending included): [`SimCell::tip_world`].
-    pub world_from_tool_tip: Pose,
-    /// The gripper stage position (m).
-    pub gripper_q_m: f64,
+    /// The actual joint positions and the actual electrode tip ([`SimCell::tip_world`],
+    /// bending included).
+    pub pose: CellPose,
 }
 
 /// Samples kept since the last [`SimCell::take_samples`].
@@ -55,10 +50,12 @@ impl SimCell {
         }
         let s = CellSample {
             time_s: self.time_s(),
-            ur10e_q_rad: self.actual_q(ArmId::Ur10e).to_vec(),
-            ur5_q_rad: self.actual_q(ArmId::Ur5).to_vec(),
-            world_from_tool_tip: self.tip_world(),
-            gripper_q_m: self.gripper_q_m,
+            pose: CellPose {
+                ur10e_q_rad: self.actual_q(ArmId::Ur10e).to_vec(),
+                ur5_q_rad: self.actual_q(ArmId::Ur5).to_vec(),
+                world_from_tool_tip: self.tip_world(),
+                gripper_q_m: self.gripper_q_m,
+            },
         };
         if let Some(t) = self.samples.as_mut() {
             t.samples.push(s);

@@ -2,12 +2,13 @@
 
 use super::motion::limit_violation;
 use super::world::{tissue_collider, tissue_field};
-use super::{ArmId, Owner, SimCell, SimEvent, to6};
+use super::{ArmId, Owner, SimCell, SimEvent};
 use crate::{Result, SimError};
 use carina_core::kerf::{MIN_SPEED_M_PER_S, dwell_speed_m_per_s};
 use carina_core::{Pose, Trajectory};
 use carina_hal::checks::{check_power, check_retraction, check_start};
 use carina_hal::{HalError, MotionId, MotionStatus};
+use carina_kinematics::q6;
 use carina_tissue::{Material, RetractSpec};
 use nalgebra::{Point3, Translation3, Vector3};
 use rapier3d::prelude::ColliderSet;
@@ -141,14 +142,14 @@ impl SimCell {
     /// tool as built, no bending).
     pub fn nominal_tip_world(&self) -> Pose {
         let a = self.arm(ArmId::Ur10e);
-        a.world_from_base * a.kin.fk(&to6(&a.q))
+        a.world_from_base * a.kin.fk(&q6(&a.q))
     }
 
     /// Direction the drag bends the tip: against the tip velocity, perpendicular to the
     /// electrode (zero when the tip is still).
     fn bend_direction(&self, nominal: &Pose) -> Vector3<f64> {
         let a = self.arm(ArmId::Ur10e);
-        let Ok(j) = a.kin.jacobian_tcp(&to6(&a.q)) else {
+        let Ok(j) = a.kin.jacobian_tcp(&q6(&a.q)) else {
             return Vector3::zeros();
         };
         let qd = nalgebra::Vector6::from_iterator(a.qd.iter().copied());

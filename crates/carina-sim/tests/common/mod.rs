@@ -13,12 +13,7 @@ pub fn scene(name: &str) -> Scene {
     Scene::load(carina_core::fixtures::scene_path(name)).unwrap()
 }
 
-/// The first six joints as an array.
-pub fn q6(q: &[f64]) -> [f64; 6] {
-    let mut o = [0.0; 6];
-    o.copy_from_slice(&q[..6]);
-    o
-}
+pub use carina_kinematics::q6;
 
 /// Steps the cell until the UR10e motion `id` ends or `max_s` of sim time pass.
 pub fn run(cell: &mut SimCell, id: carina_hal::MotionId, max_s: f64) -> MotionStatus {

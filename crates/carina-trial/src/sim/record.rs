@@ -6,12 +6,12 @@
 
 use super::expert::SimExpert;
 use super::truth::LabeledCamera;
-use crate::robots::{CellPose, CellRobots, CellUrdfs};
+use crate::robots::{CellRobots, CellUrdfs};
 use carina_core::scene::Scene;
 use carina_core::{LabeledBox, RgbdFrame};
 use carina_perception::Segmentation;
 use carina_planner::PlannedPath;
-use carina_sim::{ArmId, CellSample, SimBackend};
+use carina_sim::{ArmId, SimBackend};
 use carina_surface::FittedSurface;
 use carina_tissue::{CutGoal, Material, TissueModel};
 use carina_viz::{Clocked, Recorder, TissueMaterial};
@@ -105,7 +105,7 @@ impl<'a> SimRecording<'a> {
         let now = self.recorder.sim_time_s();
         for s in &samples {
             self.recorder.set_sim_time_s(s.time_s);
-            self.robots.log_pose(&self.recorder, &cell_pose(s));
+            self.robots.log_pose(&self.recorder, &s.pose);
         }
         self.recorder.set_sim_time_s(now);
     }
@@ -164,15 +164,6 @@ fn cell_robots(scene: &Scene, backend: &SimBackend) -> carina_viz::Result<CellRo
             (c.kinematics(ArmId::Ur5), c.world_from_base(ArmId::Ur5)),
         )
     })
-}
-
-fn cell_pose(s: &CellSample) -> CellPose {
-    CellPose {
-        ur10e_q_rad: s.ur10e_q_rad.clone(),
-        ur5_q_rad: s.ur5_q_rad.clone(),
-        world_from_tool_tip: s.world_from_tool_tip,
-        gripper_q_m: s.gripper_q_m,
-    }
 }
 
 /// The tissue's surface voxels (world frame) per material, the flap at its pose, and the
