@@ -60,7 +60,9 @@ pub struct RunOptions {
     pub seed: u64,
     /// Where failing inputs are written (`<dir>/<target>/…`); `None`: not written.
     pub crash_dir: Option<PathBuf>,
-    /// Where novel small inputs are written to grow the kept corpus; `None`: not written.
+    /// Where the run's kept corpus is written at its end (`<dir>/<target>/`, replacing what was
+    /// there: at most [`KEPT_CORPUS_FILES`] novel-verdict inputs of at most
+    /// [`KEPT_CORPUS_INPUT_BYTES`], spread over the order they were found); `None`: not written.
     pub corpus_out: Option<PathBuf>,
     /// Stop after this many distinct failures.
     pub max_failures: usize,
@@ -81,6 +83,13 @@ impl Default for RunOptions {
         }
     }
 }
+
+/// Most inputs kept per target in `fuzz/corpus/<target>/` (the repo keeps the corpus small:
+/// at most 100 × 4 KiB per target).
+pub const KEPT_CORPUS_FILES: usize = 100;
+
+/// Largest input kept in the corpus folder (bytes).
+pub const KEPT_CORPUS_INPUT_BYTES: usize = 4096;
 
 /// One property violation.
 #[derive(Debug, Clone)]
@@ -276,6 +285,31 @@ fn save(dir: &Path, name: &str, bytes: &[u8]) -> Option<PathBuf> {
     Some(p)
 }
 
+/// Indices of at most `n` of `novel`, evenly spread from the first found to the last (the
+/// early ones are the readers' shallow error paths, the late ones the deep mutations).
+pub fn spread(novel: &[usize], n: usize) -> Vec<usize> {
+    if novel.len() <= n {
+        return novel.to_vec();
+    }
+    (0..n)
+        .map(|k| novel[k * (novel.len() - 1) / (n - 1).max(1)])
+        .collect()
+}
+
+/// Replaces the kept corpus in `dir` by a spread of the run's novel inputs (the old files were
+/// replayed first, so what they reached is in this run's corpus too).
+fn keep_corpus(dir: &Path, corpus: &[Vec<u8>], novel: &[usize]) {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    for i in spread(novel, KEPT_CORPUS_FILES) {
+        let input = &corpus[i];
+        save(dir, &format!("{:016x}", fnv(input)), input);
+    }
+}
+
 /// Wall-clock hang detector: aborts the process (after saving the input) if one execution
 /// runs longer than the limit. A hang cannot be interrupted inside the same thread.
 struct Watchdog {
@@ -449,6 +483,8 @@ pub fn run(target: &mut Target, extra: &[Vec<u8>], opts: &RunOptions) -> Stats {
     let mut seen: BTreeSet<String> = BTreeSet::new();
     let mut failed: BTreeSet<String> = BTreeSet::new();
     let mut corpus: Vec<Vec<u8>> = Vec::new();
+    // Corpus indices of the small inputs that brought a new verdict, in the order found.
+    let mut novel: Vec<usize> = Vec::new();
     let initial: Vec<Vec<u8>> = target
         .seeds
         .iter()
@@ -493,14 +529,8 @@ pub fn run(target: &mut Target, extra: &[Vec<u8>], opts: &RunOptions) -> Stats {
                 }
                 let sig = signature(&v);
                 if seen.insert(sig) && corpus.len() < 4096 {
-                    if let Some(dir) = &opts.corpus_out
-                        && input.len() <= 4096
-                    {
-                        save(
-                            &dir.join(target.name),
-                            &format!("{:016x}", fnv(&input)),
-                            &input,
-                        );
+                    if input.len() <= KEPT_CORPUS_INPUT_BYTES {
+                        novel.push(corpus.len());
                     }
                     corpus.push(input);
                 } else if corpus.len() < 64 {
@@ -530,8 +560,27 @@ pub fn run(target: &mut Target, extra: &[Vec<u8>], opts: &RunOptions) -> Stats {
         }
     }
     drop(watchdog);
+    if let Some(dir) = &opts.corpus_out {
+        keep_corpus(&dir.join(target.name), &corpus, &novel);
+    }
     stats.seconds = wall.elapsed().as_secs_f64();
     stats.distinct_verdicts = seen.len();
     stats.corpus = corpus.len();
     stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread;
+
+    #[test]
+    fn the_kept_corpus_spreads_from_the_first_find_to_the_last() {
+        let novel: Vec<usize> = (0..1000).map(|i| i * 3).collect();
+        let kept = spread(&novel, 100);
+        assert_eq!(kept.len(), 100);
+        assert_eq!(kept[0], 0);
+        assert_eq!(kept[99], 2997);
+        assert!(kept.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(spread(&novel[..5], 100), novel[..5].to_vec());
+    }
 }

@@ -60,7 +60,7 @@ pub fn read_inputs(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 /// (default 1000) within at most 120 s. Setting `CARINA_FUZZ_SECONDS` (`make fuzz`) makes it a
 /// timed run of that many seconds per target with no count bound, unless
 /// `CARINA_FUZZ_MUTATIONS` is set too. `CARINA_FUZZ_SEED` (default 1);
-/// `CARINA_FUZZ_SAVE_CORPUS=1` writes novel small inputs to `fuzz/corpus/`. Failing inputs
+/// `CARINA_FUZZ_SAVE_CORPUS=1` rewrites the kept corpus `fuzz/corpus/<target>/` at the end. Failing inputs
 /// always go to `fuzz/crashes/`.
 pub fn options_from_env() -> RunOptions {
     let var = |k: &str| std::env::var(k).ok();

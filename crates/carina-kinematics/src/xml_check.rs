@@ -180,11 +180,28 @@ pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
     let (_, after) = message.split_once(" \"")?;
     let (value, _) = after.split_once('"')?;
     if value.is_empty() {
-        return None;
+        return locate_empty_attribute(text);
     }
     let at = text.find(value)?;
     let (l, c) = line_col(text, at);
     Some(format!("line {l}, column {c}: the value `{value}`"))
+}
+
+/// The first attribute with an empty value (`line L, column C: attribute `link` is empty`):
+/// where the deserializer quotes an empty string, that is the value it means.
+fn locate_empty_attribute(text: &str) -> Option<String> {
+    let bytes = text.as_bytes();
+    let at = ["=\"\"", "=''"]
+        .iter()
+        .filter_map(|pat| text.find(pat))
+        .min()?;
+    let start = bytes[..at]
+        .iter()
+        .rposition(|b| b.is_ascii_whitespace() || *b == b'<')
+        .map_or(0, |k| k + 1);
+    let name = &text[start..at];
+    let (l, c) = line_col(text, start);
+    Some(format!("line {l}, column {c}: attribute `{name}` is empty"))
 }
 
 /// URDF attributes whose value is one or more numbers.
@@ -239,6 +256,16 @@ mod tests {
             None
         );
         assert_eq!(locate_quoted_value(text, "no quotes here"), None);
+        // An empty string quoted: the first empty attribute is the one meant.
+        let text = "<robot>\n  <joint name=\"j\">\n    <parent link=\"\"/>";
+        assert_eq!(
+            locate_quoted_value(text, "invalid type: string \"\", expected a sequence").as_deref(),
+            Some("line 3, column 13: attribute `link` is empty")
+        );
+        assert_eq!(
+            locate_quoted_value("<robot/>", "invalid type: string \"\""),
+            None
+        );
     }
 
     #[test]
