@@ -28,6 +28,11 @@ pub struct CutReview<'a> {
     pub self_supervision_rmse_m: Option<f64>,
     /// Below this RMSE the cut may be approved automatically (m).
     pub threshold_m: f64,
+    /// RMS distance of the previous cut, re-imaged on this snapshot, from the kerf surface it
+    /// was planned to leave (m); none in cycle 0 or where too little of it was seen.
+    pub executed_cut_rmse_m: Option<f64>,
+    /// At or above this executed-cut RMSE the previous cut is flagged (m).
+    pub executed_cut_threshold_m: f64,
 }
 
 /// What the supervisor is shown after a tool check.

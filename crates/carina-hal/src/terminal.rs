@@ -229,9 +229,24 @@ impl<R: LineSource, W: Write + Send> Supervisor for TerminalSupervisor<R, W> {
                 )
             },
         );
+        let executed = review.executed_cut_rmse_m.map_or_else(
+            || "n/a (first cut, or too little of the last kerf in view)".to_string(),
+            |r| {
+                format!(
+                    "{:.2} mm ({} the {:.2} mm threshold)",
+                    r * 1e3,
+                    if r < review.executed_cut_threshold_m {
+                        "below"
+                    } else {
+                        "ABOVE"
+                    },
+                    review.executed_cut_threshold_m * 1e3
+                )
+            },
+        );
         let p = review.path;
         self.say(&format!(
-            "cycle {}: cut of {:.1} mm at {:.1} mm/s, {:.0} W, {} tool poses; self-supervision RMSE {rmse}",
+            "cycle {}: cut of {:.1} mm at {:.1} mm/s, {:.0} W, {} tool poses; self-supervision RMSE {rmse}; last cut as re-imaged vs planned: RMSE {executed}",
             review.cycle,
             p.length_m() * 1e3,
             p.speed_m_per_s * 1e3,
@@ -344,6 +359,8 @@ mod tests {
                 path: &path,
                 self_supervision_rmse_m: rmse,
                 threshold_m: 0.002,
+                executed_cut_rmse_m: rmse.map(|r| r / 4.0),
+                executed_cut_threshold_m: 0.0005,
             });
             (d, String::from_utf8(s.io.into_inner().unwrap().1).unwrap())
         };
@@ -351,6 +368,10 @@ mod tests {
         assert_eq!(d, Decision::Approve);
         assert!(
             out.contains("3.00 mm (ABOVE the 2.00 mm threshold)"),
+            "{out}"
+        );
+        assert!(
+            out.contains("re-imaged vs planned: RMSE 0.75 mm (ABOVE the 0.50 mm threshold)"),
             "{out}"
         );
         assert!(matches!(ask("n\n", None).0, Decision::Reject { .. }));

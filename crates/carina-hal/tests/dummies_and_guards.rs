@@ -226,6 +226,8 @@ fn scripted_supervisor_rejects_when_exhausted() {
         path: &path,
         self_supervision_rmse_m: None,
         threshold_m: 0.002,
+        executed_cut_rmse_m: None,
+        executed_cut_threshold_m: 0.0005,
     };
     assert_eq!(s.review_cut(&r), Decision::Approve);
     assert!(matches!(s.review_cut(&r), Decision::Reject { .. }));

@@ -54,6 +54,7 @@ mod cycle;
 mod error;
 mod extent;
 mod fit;
+mod kerf_check;
 mod lumen;
 mod path;
 mod reach;
@@ -76,6 +77,7 @@ pub use extent::{
     tumor_extent,
 };
 pub use fit::{fit_trachea, surface_domain};
+pub use kerf_check::{ExecutedCut, KERF_WINDOW_M, KerfCheck, MIN_KERF_POINTS, points_over_path};
 pub use lumen::{LUMEN_STRIP_M, lumen_points};
 pub use path::{PlannedPath, path_rmse_m, to_cut_path};
 pub use reach::{

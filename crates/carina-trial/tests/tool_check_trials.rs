@@ -45,6 +45,15 @@ fn estimate_error_mm(t: &SimTrial) -> f64 {
         .expect("a tool check with a truth")
 }
 
+/// Cycles whose snapshot judged the previous cut, and how many of those it flagged.
+fn executed_cut_checks(t: &SimTrial) -> (usize, usize) {
+    let all = || t.report.cycles.iter().chain(t.report.unfinished.iter());
+    (
+        all().filter(|c| c.executed_cut.is_some()).count(),
+        all().filter(|c| c.executed_cut_flagged).count(),
+    )
+}
+
 #[test]
 fn a_hand_eye_error_is_measured_and_corrected_and_does_harm_uncorrected() {
     let baseline = trial(model_1());
@@ -73,6 +82,11 @@ fn a_hand_eye_error_is_measured_and_corrected_and_does_harm_uncorrected() {
         resectable_pct(&baseline)
     );
     assert!(estimate_error_mm(&fixed) < 0.3, "{:?}", fixed.truths[0]);
+    // Re-imaged, the cuts of the error-free and the corrected runs lie on their plans.
+    for t in [&baseline, &fixed] {
+        let (judged, flagged) = executed_cut_checks(t);
+        assert!(judged >= 3 && flagged == 0, "{:?}", t.summary.workflow);
+    }
 
     let raw = trial(with_errors(he, false, None));
     let r = &raw.summary.outcome;
@@ -80,6 +94,17 @@ fn a_hand_eye_error_is_measured_and_corrected_and_does_harm_uncorrected() {
         r.healthy_volume_removed_mm3 > 0.0 || r.perforated,
         "uncorrected, the error should cut into the wall: {r:?}"
     );
+    // The snapshots after the uncorrected cuts see them deeper than planned, by most of the
+    // injected millimetre, and flag them (the plan compared with itself cannot).
+    let (_, flagged) = executed_cut_checks(&raw);
+    assert!(flagged >= 1, "{:?}", raw.summary.workflow);
+    let deepest = raw
+        .report
+        .cycles
+        .iter()
+        .filter_map(|c| c.executed_cut.map(|e| e.median_m))
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(deepest > 0.0005 && deepest < 0.0015, "{deepest}");
 }
 
 #[test]

@@ -39,7 +39,7 @@
 //! log/stages                    TextLog, one line per stage
 //! log/events                    TextLog: cycle summaries, supervisor decisions, warnings
 //! metrics/<name>                Scalars, unit in the name: surface_fit_rmse_mm,
-//!                               self_supervision_rmse_mm, energized_s, cut_x_mm, cut_length_mm,
+//!                               self_supervision_rmse_mm, executed_cut_rmse_mm, energized_s, cut_x_mm, cut_length_mm,
 //!                               trachea_points, tumor_points, images, interventions (per
 //!                               cycle), cautery_power_w, gripper_retraction_mm,
 //!                               tumor_removed_pct, tool_offset_mm (per tool check),

@@ -35,6 +35,9 @@ impl Recorder {
         if let Some(s) = r.self_supervision_rmse_m {
             scalars.push(("self_supervision_rmse_mm", mm(s)));
         }
+        if let Some(e) = r.executed_cut {
+            scalars.push(("executed_cut_rmse_mm", mm(e.rmse_m)));
+        }
         for (name, v) in scalars {
             self.log_metric(name, v);
         }

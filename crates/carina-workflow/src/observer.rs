@@ -196,7 +196,7 @@ impl Observer for Progress {
     }
     fn cycle_done(&mut self, r: &CycleRecord) {
         eprintln!(
-            "  cycle {}/{} done: cut at x = {:+.1} mm, {:.1} mm long, surface-fit RMSE {:.2} mm, self-supervision RMSE {}, energized {:.1} s",
+            "  cycle {}/{} done: cut at x = {:+.1} mm, {:.1} mm long, surface-fit RMSE {:.2} mm, self-supervision RMSE {}, last cut re-imaged vs planned {}, energized {:.1} s",
             r.cycle + 1,
             self.cuts,
             r.cut_x_m * 1e3,
@@ -204,6 +204,17 @@ impl Observer for Progress {
             r.surface_fit_rmse_m * 1e3,
             r.self_supervision_rmse_m
                 .map_or("n/a".into(), |v| format!("{:.2} mm", v * 1e3)),
+            r.executed_cut.map_or("n/a".into(), |e| format!(
+                "{:.2} mm RMS ({:+.2} mm median, {} points{})",
+                e.rmse_m * 1e3,
+                e.median_m * 1e3,
+                e.points,
+                if r.executed_cut_flagged {
+                    ", FLAGGED"
+                } else {
+                    ""
+                }
+            )),
             r.energized_s
         );
     }

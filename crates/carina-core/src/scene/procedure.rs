@@ -112,7 +112,8 @@ pub struct PlannerConfig {
 pub enum ToolCheckMode {
     /// Never (the plan trusts the calibration and the tool as built).
     Off,
-    /// Once, before the first cut.
+    /// Once, before the first cut, and again before any cut whose snapshot shows the last
+    /// cut executed off its plan (`supervisor.executed_cut_threshold_m`).
     #[default]
     FirstCycle,
     /// Before every cut (each check measures what the correction so far leaves).
@@ -204,6 +205,11 @@ pub struct SupervisorConfig {
     pub detection_score_threshold: f64,
     /// Self-supervision RMSE below which a cut is approved automatically (m).
     pub self_supervision_threshold_m: f64,
+    /// An executed cut whose re-imaged kerf lies this far (RMS) or farther from the kerf
+    /// surface it was planned to leave is flagged, and the tool is checked again before the
+    /// next cut (m): half the paper's 1 mm clearance, so that a cut flagged has used at most
+    /// half the margin that keeps the wall intact.
+    pub executed_cut_threshold_m: f64,
     /// A tool check measuring a tip offset longer than this stops the procedure for a person
     /// to decide (m): the paper's 1 mm clearance twice over, so that an error the correction
     /// is not meant for never reaches the tissue unseen.
@@ -216,6 +222,7 @@ impl Default for SupervisorConfig {
             policy: SupervisorPolicy::Auto,
             detection_score_threshold: 0.70,
             self_supervision_threshold_m: 0.002,
+            executed_cut_threshold_m: 0.0005,
             tool_offset_limit_m: 0.002,
         }
     }
@@ -235,6 +242,11 @@ impl SupervisorConfig {
             ctx,
             "supervisor.self_supervision_threshold_m",
             self.self_supervision_threshold_m,
+        )?;
+        positive(
+            ctx,
+            "supervisor.executed_cut_threshold_m",
+            self.executed_cut_threshold_m,
         )?;
         positive(
             ctx,

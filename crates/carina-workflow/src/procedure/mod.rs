@@ -79,6 +79,9 @@ struct Carry {
     /// The next cycle's first pass as predicted in this cycle, with the y range and top it
     /// was planned over.
     predicted: Option<Prediction>,
+    /// The cut approved last, with the stretches that cut tissue, for the next snapshot to
+    /// judge how it was executed.
+    last_cut: Option<carina_planner::ExecutedCut>,
 }
 
 /// A pass planned one cycle ahead, and what it was planned over.
@@ -359,13 +362,24 @@ impl Run<'_, '_> {
         rec.trachea_points = seg.trachea_cloud_in_world.len();
         rec.tumor_points = seg.tumor_cloud_in_world.len();
         self.observer.segmented(cycle, &boxes, &seg);
+        self.check_executed_cut(rec, &frame);
 
         if self.tool_check_due(rec)
             && let Some(reason) = self.tool_check(rec, &seg)?
         {
             return Ok(Attempt::Stop(Stage::ToolCheck, reason));
         }
-        self.plan_and_review(rec, &seg)
+        let attempt = self.plan_and_review(rec, &seg)?;
+        if let Attempt::Approved(path) = &attempt {
+            // The cut to judge on the next snapshot, with where it meets tissue on this one.
+            let tissue = self.points_over(&frame, &path.points_in_trachea);
+            self.carry.last_cut = Some(carina_planner::ExecutedCut::new(
+                path,
+                self.tool().kerf_radius_m,
+                &tissue,
+            ));
+        }
+        Ok(attempt)
     }
 
     fn in_trachea(&self, cloud: &carina_core::PointCloud) -> Vec<Point3<f64>> {
@@ -373,6 +387,38 @@ impl Run<'_, '_> {
             .valid_points()
             .map(|p| self.trachea_from_world * p)
             .collect()
+    }
+
+    /// The snapshot's depth points over a path (trachea frame).
+    fn points_over(
+        &self,
+        frame: &carina_core::RgbdFrame,
+        path: &[Point3<f64>],
+    ) -> Vec<Point3<f64>> {
+        carina_planner::points_over_path(
+            frame,
+            &self.trachea_from_world,
+            path,
+            self.tool().kerf_radius_m,
+        )
+    }
+
+    /// Judges the last cut on this snapshot: its re-imaged kerf against the kerf surface it
+    /// was planned to leave. A flagged cut has the tool checked again before the next one.
+    fn check_executed_cut(&self, rec: &mut CycleRecord, frame: &carina_core::RgbdFrame) {
+        let Some(cut) = &self.carry.last_cut else {
+            return;
+        };
+        rec.executed_cut = cut
+            .check(&self.points_over(frame, &cut.points_in_trachea))
+            .map(|c| crate::record::ExecutedCutRecord {
+                points: c.points,
+                rmse_m: c.rmse_m,
+                median_m: c.median_m,
+            });
+        rec.executed_cut_flagged = rec
+            .executed_cut
+            .is_some_and(|c| c.rmse_m >= self.cfg.supervisor.executed_cut_threshold_m);
     }
 
     fn plan_and_review(
@@ -425,6 +471,8 @@ impl Run<'_, '_> {
             path: &cut_path,
             self_supervision_rmse_m: rmse,
             threshold_m,
+            executed_cut_rmse_m: rec.executed_cut.map(|c| c.rmse_m),
+            executed_cut_threshold_m: self.cfg.supervisor.executed_cut_threshold_m,
         };
         match self.dev.supervisor.review_cut(&review) {
             Decision::Approve => {

@@ -35,12 +35,15 @@ fn config_failure(field: &'static str, message: &str) -> Failure {
 }
 
 impl Run<'_, '_> {
-    /// Whether this attempt runs a tool check: the first cycle's first snapshot, or every
-    /// cycle's, as configured.
+    /// Whether this attempt runs a tool check: the first cycle's first snapshot (and the first
+    /// of any cycle whose snapshot flagged the last cut's execution), or every cycle's, as
+    /// configured.
     pub(super) fn tool_check_due(&self, rec: &CycleRecord) -> bool {
         match self.cfg.planner.tool_check {
             ToolCheckMode::Off => false,
-            ToolCheckMode::FirstCycle => rec.cycle == 0 && rec.tool_check.is_none(),
+            ToolCheckMode::FirstCycle => {
+                (rec.cycle == 0 || rec.executed_cut_flagged) && rec.tool_check.is_none()
+            }
             ToolCheckMode::EveryCycle => rec.tool_check.is_none(),
         }
     }

@@ -114,6 +114,11 @@ pub struct WorkflowSummary {
     pub self_supervision_flags: usize,
     /// Self-supervision RMSE per cycle (mm; null in cycle 0).
     pub self_supervision_rmse_mm: Vec<Option<f64>>,
+    /// Cycles whose snapshot flagged the previous cut as executed off its plan.
+    pub executed_cut_flags: usize,
+    /// Per cycle, the previous cut re-imaged against its planned kerf surface: RMSE (mm; null
+    /// in cycle 0 and where too little of the kerf was seen).
+    pub executed_cut_rmse_mm: Vec<Option<f64>>,
     /// Surface-fit RMSE per cycle (mm).
     pub surface_fit_rmse_mm: Vec<f64>,
 
@@ -160,6 +165,10 @@ impl WorkflowSummary {
                 .cycles
                 .iter()
                 .map(|c| c.self_supervision_rmse_m.map(|v| v * 1e3))
+                .collect(),
+            executed_cut_flags: all().filter(|c| c.executed_cut_flagged).count(),
+            executed_cut_rmse_mm: all()
+                .map(|c| c.executed_cut.map(|e| e.rmse_m * 1e3))
                 .collect(),
             surface_fit_rmse_mm: r
                 .cycles
@@ -224,7 +233,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     use std::fmt::Write;
     writeln!(
         f,
-        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm"
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm,executed_cut_rmse_mm,executed_cut_median_mm,executed_cut_points,executed_cut_flagged"
     )?;
     let rows = report
         .cycles
@@ -237,7 +246,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
         let tool = c.tool_check.filter(|c| c.points > 0);
         writeln!(
             f,
-            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.cycle,
             done,
             c.cut_x_m * 1e3,
@@ -269,6 +278,10 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
                 4
             ),
             opt(t.tool_offset_error_mm, 4),
+            opt(c.executed_cut.map(|e| e.rmse_m * 1e3), 4),
+            opt(c.executed_cut.map(|e| e.median_m * 1e3), 4),
+            c.executed_cut.map_or(0, |e| e.points),
+            c.executed_cut_flagged,
         )?;
     }
     Ok(())
