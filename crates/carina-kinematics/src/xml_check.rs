@@ -174,17 +174,44 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
 }
 
 /// Locates a value the URDF deserializer quotes without a position (`invalid type: string
-/// "camera_body", expected a sequence`): `line L, column C: the value `camera_body``, at its
+/// "camera_body", expected a sequence`): `line L, column C: the value "camera_body"`, at its
 /// first occurrence in `text`, or `None` when the message quotes no value found there.
 pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
     let (_, after) = message.split_once(" \"")?;
-    let (value, _) = after.split_once('"')?;
+    let value = unescape_debug(after)?;
     if value.is_empty() {
         return locate_empty_attribute(text);
     }
-    let at = text.find(value)?;
+    let at = text.find(&value)?;
     let (l, c) = line_col(text, at);
-    Some(format!("line {l}, column {c}: the value `{value}`"))
+    Some(format!("line {l}, column {c}: the value {value:?}"))
+}
+
+/// The string a Rust `{:?}` wrote, read up to its closing quote (serde quotes a value that
+/// way: `string "/>\net"`); `None` when it does not close or an escape is not one `{:?}`
+/// writes.
+fn unescape_debug(quoted: &str) -> Option<String> {
+    let mut out = String::new();
+    let mut chars = quoted.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' => return Some(out),
+            '\\' => out.push(match chars.next()? {
+                'n' => '\n',
+                'r' => '\r',
+                't' => '\t',
+                '0' => '\0',
+                c @ ('\\' | '"' | '\'') => c,
+                'u' => {
+                    let rest: String = chars.by_ref().take_while(|c| *c != '}').collect();
+                    char::from_u32(u32::from_str_radix(rest.strip_prefix('{')?, 16).ok()?)?
+                }
+                _ => return None,
+            }),
+            c => out.push(c),
+        }
+    }
+    None
 }
 
 /// The first attribute with an empty value (`line L, column C: attribute `link` is empty`):
@@ -249,13 +276,20 @@ mod tests {
         let m = "custom: invalid type: string \"camera_body\", expected a sequence";
         assert_eq!(
             locate_quoted_value(text, m).as_deref(),
-            Some("line 3, column 19: the value `camera_body`")
+            Some("line 3, column 19: the value \"camera_body\"")
         );
         assert_eq!(
             locate_quoted_value(text, "invalid type: string \"nope\""),
             None
         );
         assert_eq!(locate_quoted_value(text, "no quotes here"), None);
+        // Quoted as `{:?}` writes it: escapes are read back before the value is looked for.
+        let text = "<robot>\n  <link name=\"a\"/>\net\u{7f}";
+        let m = "custom: invalid type: string \"/>\\net\\u{7f}\", expected a sequence";
+        assert_eq!(
+            locate_quoted_value(text, m).as_deref(),
+            Some("line 2, column 17: the value \"/>\\net\\u{7f}\"")
+        );
         // An empty string quoted: the first empty attribute is the one meant.
         let text = "<robot>\n  <joint name=\"j\">\n    <parent link=\"\"/>";
         assert_eq!(
