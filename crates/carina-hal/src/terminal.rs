@@ -214,35 +214,15 @@ impl<R: LineSource, W: Write + Send> Supervisor for TerminalSupervisor<R, W> {
     }
 
     fn review_cut(&self, review: &CutReview<'_>) -> Decision {
-        let rmse = review.self_supervision_rmse_m.map_or_else(
-            || "n/a (first cut)".to_string(),
-            |r| {
-                format!(
-                    "{:.2} mm ({} the {:.2} mm threshold)",
-                    r * 1e3,
-                    if r < review.threshold_m {
-                        "below"
-                    } else {
-                        "ABOVE"
-                    },
-                    review.threshold_m * 1e3
-                )
-            },
+        let rmse = against(
+            review.self_supervision_rmse_m,
+            review.threshold_m,
+            "n/a (first cut)",
         );
-        let executed = review.executed_cut_rmse_m.map_or_else(
-            || "n/a (first cut, or too little of the last kerf in view)".to_string(),
-            |r| {
-                format!(
-                    "{:.2} mm ({} the {:.2} mm threshold)",
-                    r * 1e3,
-                    if r < review.executed_cut_threshold_m {
-                        "below"
-                    } else {
-                        "ABOVE"
-                    },
-                    review.executed_cut_threshold_m * 1e3
-                )
-            },
+        let executed = against(
+            review.executed_cut_rmse_m,
+            review.executed_cut_threshold_m,
+            "n/a (first cut, or too little of the last kerf in view)",
         );
         let p = review.path;
         self.say(&format!(
@@ -274,6 +254,21 @@ impl<R: LineSource, W: Write + Send> Supervisor for TerminalSupervisor<R, W> {
             None => reject("no answer from the supervisor"),
         }
     }
+}
+
+/// `0.42 mm (below the 0.50 mm threshold)`, or `none` when there is no value.
+fn against(value_m: Option<f64>, threshold_m: f64, none: &str) -> String {
+    value_m.map_or_else(
+        || none.to_string(),
+        |r| {
+            format!(
+                "{:.2} mm ({} the {:.2} mm threshold)",
+                r * 1e3,
+                if r < threshold_m { "below" } else { "ABOVE" },
+                threshold_m * 1e3
+            )
+        },
+    )
 }
 
 #[cfg(test)]

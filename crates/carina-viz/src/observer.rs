@@ -44,8 +44,20 @@ impl Recorder {
         let ss = r
             .self_supervision_rmse_m
             .map_or("n/a".to_owned(), |v| format!("{:.2} mm", v * 1e3));
+        let executed = r.executed_cut.map_or("n/a".to_owned(), |e| {
+            format!(
+                "{:.2} mm RMS, {:+.2} mm median{}",
+                e.rmse_m * 1e3,
+                e.median_m * 1e3,
+                if r.executed_cut_flagged {
+                    " (flagged)"
+                } else {
+                    ""
+                }
+            )
+        });
         let text = format!(
-            "cycle {} done: cut at x = {:+.1} mm, {:.1} mm long, fit RMSE {:.2} mm, self-supervision RMSE {ss}{}, energized {:.1} s, {} interventions",
+            "cycle {} done: cut at x = {:+.1} mm, {:.1} mm long, fit RMSE {:.2} mm, self-supervision RMSE {ss}{}, last cut re-imaged vs planned {executed}, energized {:.1} s, {} interventions",
             r.cycle + 1,
             r.cut_x_m * 1e3,
             r.cut_length_m * 1e3,

@@ -53,6 +53,8 @@ pub const COLUMNS: &[&str] = &[
     "max_path_error_mm",
     "tool_offset_mm",
     "tool_offset_error_mm",
+    "executed_cut_rmse_max_mm",
+    "executed_cut_flags",
     "sim_time_s",
     "wall_time_s",
     "detail",
@@ -271,6 +273,19 @@ fn outcome_cells(t: &SimTrial) -> Vec<(&'static str, String)> {
         (
             "tool_offset_error_mm",
             of(t.truths.first().and_then(|c| c.tool_offset_error_mm)),
+        ),
+        (
+            "executed_cut_rmse_max_mm",
+            of(s.workflow
+                .executed_cut_rmse_mm
+                .iter()
+                .flatten()
+                .copied()
+                .reduce(f64::max)),
+        ),
+        (
+            "executed_cut_flags",
+            s.workflow.executed_cut_flags.to_string(),
         ),
         ("sim_time_s", f(s.sim_time_s, 3)),
         ("detail", detail),

@@ -39,6 +39,10 @@ pub const METRICS: &[(&str, &str)] = &[
         "tool_offset_error_mm",
         "tool check: measured minus true tip offset (mm)",
     ),
+    (
+        "executed_cut_rmse_max_mm",
+        "worst re-imaged cut vs its planned kerf surface, RMSE (mm)",
+    ),
     ("interventions", "supervisor interventions"),
     ("cuts", "cuts made"),
     ("sim_time_s", "simulated procedure time (s)"),
