@@ -134,6 +134,13 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
                 .chars()
                 .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
                 .collect();
+            if name.is_empty() {
+                // `<>` or `</ name>`: XML wants the name right after `<` or `</`.
+                let (l, c) = pos(start);
+                return Some(format!(
+                    "line {l}, column {c}: tag without an element name right after `<`"
+                ));
+            }
             if closing {
                 match stack.pop() {
                     Some((open, _)) if open == name => {}
@@ -299,6 +306,18 @@ mod tests {
         assert_eq!(
             locate_quoted_value("<robot/>", "invalid type: string \"\""),
             None
+        );
+    }
+
+    #[test]
+    fn a_tag_without_a_name_is_a_nesting_error() {
+        assert_eq!(
+            locate_nesting_error("<robot>\n<>x</ robot>").as_deref(),
+            Some("line 2, column 1: tag without an element name right after `<`")
+        );
+        assert_eq!(
+            locate_nesting_error("<robot></ robot>").as_deref(),
+            Some("line 1, column 8: tag without an element name right after `<`")
         );
     }
 
