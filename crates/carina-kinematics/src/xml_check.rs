@@ -184,6 +184,9 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
 /// "camera_body", expected a sequence`): `line L, column C: the value "camera_body"`, at its
 /// first occurrence in `text`, or `None` when the message quotes no value found there.
 pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
+    if let Some(at) = locate_characters(text, message) {
+        return Some(at);
+    }
     let (_, after) = message.split_once(" \"")?;
     let value = unescape_debug(after)?;
     if value.is_empty() {
@@ -192,6 +195,23 @@ pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
     let at = text.find(&value)?;
     let (l, c) = line_col(text, at);
     Some(format!("line {l}, column {c}: the value {value:?}"))
+}
+
+/// Locates stray text the XML reader names as `found Characters(…)` where it expected a tag
+/// (`line L, column C: text `…` where an element or its end was expected`).
+fn locate_characters(text: &str, message: &str) -> Option<String> {
+    let (_, after) = message.split_once("Characters(")?;
+    let content = after[..after.rfind(')')?].trim();
+    // The reader may have folded white space: look for the content's first line.
+    let first = content.lines().next()?.trim();
+    if first.is_empty() {
+        return None;
+    }
+    let at = text.find(first)?;
+    let (l, c) = line_col(text, at);
+    Some(format!(
+        "line {l}, column {c}: text {first:?} where an element or its end was expected"
+    ))
 }
 
 /// The string a Rust `{:?}` wrote, read up to its closing quote (serde quotes a value that
@@ -238,22 +258,45 @@ fn locate_empty_attribute(text: &str) -> Option<String> {
     Some(format!("line {l}, column {c}: attribute `{name}` is empty"))
 }
 
-/// URDF attributes whose value is one or more numbers.
-const NUMERIC_ATTRIBUTES: [&str; 19] = [
-    "xyz", "rpy", "lower", "upper", "effort", "velocity", "value", "radius", "length", "size",
-    "scale", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "damping", "friction",
+/// URDF attributes whose value is numbers, with how many: a vector of three, or one.
+const NUMERIC_ATTRIBUTES: [(&str, usize); 19] = [
+    ("xyz", 3),
+    ("rpy", 3),
+    ("size", 3),
+    ("scale", 3),
+    ("lower", 1),
+    ("upper", 1),
+    ("effort", 1),
+    ("velocity", 1),
+    ("value", 1),
+    ("radius", 1),
+    ("length", 1),
+    ("ixx", 1),
+    ("ixy", 1),
+    ("ixz", 1),
+    ("iyy", 1),
+    ("iyz", 1),
+    ("izz", 1),
+    ("damping", 1),
+    ("friction", 1),
 ];
 
-/// Describes the first numeric attribute of `text` that is not a list of numbers (`line L,
-/// column C: attribute `xyz` = "1 x 0" is not a number list`), or `None`. The XML parser
-/// reports such a value without its position.
+/// Describes the first numeric attribute of `text` that is not the numbers it must hold
+/// (`line L, column C: attribute `xyz` = "1 x 0" is not 3 numbers`), or `None`. The XML parser
+/// reports such a value without its position. A line break inside a value reads as a space
+/// (XML's attribute normalisation), so `"0.\n025"` is two numbers where one is wanted.
 pub(crate) fn locate_bad_number(text: &str) -> Option<String> {
-    for name in NUMERIC_ATTRIBUTES {
-        let key = format!(" {name}=");
+    let bytes = text.as_bytes();
+    for (name, count) in NUMERIC_ATTRIBUTES {
+        let key = format!("{name}=");
         let mut from = 0;
         while let Some(off) = text[from..].find(&key) {
-            let at = from + off + key.len();
+            let start = from + off;
+            let at = start + key.len();
             from = at;
+            if start == 0 || !bytes[start - 1].is_ascii_whitespace() {
+                continue;
+            }
             let rest = &text[at..];
             let Some(quote) = rest.chars().next().filter(|c| *c == '"' || *c == '\'') else {
                 continue;
@@ -262,10 +305,16 @@ pub(crate) fn locate_bad_number(text: &str) -> Option<String> {
                 continue;
             };
             let value = &rest[1..1 + end];
-            if value.split_whitespace().any(|t| t.parse::<f64>().is_err()) {
+            let tokens: Vec<&str> = value.split_whitespace().collect();
+            if tokens.len() != count || tokens.iter().any(|t| t.parse::<f64>().is_err()) {
                 let (l, c) = line_col(text, at);
+                let what = if count == 1 {
+                    "a number".to_string()
+                } else {
+                    format!("{count} numbers")
+                };
                 return Some(format!(
-                    "line {l}, column {c}: attribute `{name}` = {value:?} is not a number list"
+                    "line {l}, column {c}: attribute `{name}` = {value:?} is not {what}"
                 ));
             }
         }
@@ -297,6 +346,15 @@ mod tests {
             locate_quoted_value(text, m).as_deref(),
             Some("line 2, column 17: the value \"/>\\net\\u{7f}\"")
         );
+        // Stray text where a tag was expected.
+        let text = "<robot>\n <link name=\"a\">x=\"1\"/></link>";
+        let m = "Expected token XmlEvent::EndElement { name, .. }, found Characters(x=\"1\"/>)";
+        assert_eq!(
+            locate_quoted_value(text, m).as_deref(),
+            Some(
+                "line 2, column 17: text \"x=\\\"1\\\"/>\" where an element or its end was expected"
+            )
+        );
         // An empty string quoted: the first empty attribute is the one meant.
         let text = "<robot>\n  <joint name=\"j\">\n    <parent link=\"\"/>";
         assert_eq!(
@@ -306,6 +364,21 @@ mod tests {
         assert_eq!(
             locate_quoted_value("<robot/>", "invalid type: string \"\""),
             None
+        );
+    }
+
+    #[test]
+    fn a_number_attribute_must_hold_its_count_of_numbers() {
+        let ok = "<robot>\n<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>\n<cylinder radius=\"0.02\"/>";
+        assert_eq!(locate_bad_number(ok), None);
+        let split = "<robot>\n<cylinder length=\"1\"\n  radius=\"0.\n025\"/>";
+        assert_eq!(
+            locate_bad_number(split).as_deref(),
+            Some("line 3, column 10: attribute `radius` = \"0.\\n025\" is not a number")
+        );
+        assert_eq!(
+            locate_bad_number("<origin\txyz='1 x 0'/>").as_deref(),
+            Some("line 1, column 13: attribute `xyz` = \"1 x 0\" is not 3 numbers")
         );
     }
 
