@@ -3,7 +3,7 @@
 //!
 //! Needs `.venv/bin/python` with `ur-rtde` at the repository root:
 //! `python3 -m venv .venv && .venv/bin/pip install ur-rtde`, then
-//! `cargo test -p carina-ur --test ur_rtde_oracle -- --ignored`.
+//! `cargo test --workspace --test ur_rtde_oracle -- --ignored` (`make oracle`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::{BufRead, BufReader};
@@ -31,12 +31,15 @@ fn ur_rtde_drives_the_fake_controller() {
     let dir = tempfile::tempdir().unwrap();
     let program = dir.path().join("carina_control.script");
     // The fake runs as a separate process (the example) on its own loopback address with the
-    // standard ports, bounded to 60 s.
+    // standard ports, bounded to 60 s. It is built in the test profile, which `cargo test`
+    // has already built it in (a dev build would compile every dependency again).
     let ip = "127.0.0.23";
     let mut fake = Command::new(env!("CARGO"))
         .args([
             "run",
             "-q",
+            "--profile",
+            "test",
             "-p",
             "carina-ur",
             "--example",
