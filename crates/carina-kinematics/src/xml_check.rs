@@ -69,7 +69,16 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
             }
             Some(end)
         } else {
-            let end = tag_end(bytes, start)?;
+            // A quote that never closes (malformed text; the parser will refuse it) must not
+            // end the scan: the elements after it still count toward the bounds, or a deep
+            // nest behind one stray `"` reaches the parser unchecked. Such a tag ends at its
+            // first `>`.
+            let end = tag_end(bytes, start).or_else(|| {
+                bytes[start..]
+                    .iter()
+                    .position(|&b| b == b'>')
+                    .map(|e| start + e + 1)
+            })?;
             let inner = &bytes[start + 1..end - 1];
             if inner.first() == Some(&b'/') {
                 depth = depth.saturating_sub(1);
@@ -134,8 +143,8 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
                 .chars()
                 .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
                 .collect();
-            if name.is_empty() {
-                // `<>` or `</ name>`: XML wants the name right after `<` or `</`.
+            if !name.starts_with(|c: char| c.is_alphabetic() || c == '_' || c == ':') {
+                // `<>`, `</ name>` or `<<name`: XML wants a name right after `<` or `</`.
                 let (l, c) = pos(start);
                 return Some(format!(
                     "line {l}, column {c}: tag without an element name right after `<`"
@@ -383,6 +392,13 @@ mod tests {
     }
 
     #[test]
+    fn a_stray_quote_does_not_hide_a_deep_nest_from_the_bounds() {
+        let deep = format!("<robot q=\"x>{}", "<visual>".repeat(MAX_URDF_DEPTH + 10));
+        let m = check_bounds(&deep).expect("the nest is over the depth limit");
+        assert!(m.contains("MAX_URDF_DEPTH"), "{m}");
+    }
+
+    #[test]
     fn a_tag_without_a_name_is_a_nesting_error() {
         assert_eq!(
             locate_nesting_error("<robot>\n<>x</ robot>").as_deref(),
@@ -391,6 +407,10 @@ mod tests {
         assert_eq!(
             locate_nesting_error("<robot></ robot>").as_deref(),
             Some("line 1, column 8: tag without an element name right after `<`")
+        );
+        assert_eq!(
+            locate_nesting_error("<robot>\n  <<origin/></robot>").as_deref(),
+            Some("line 2, column 3: tag without an element name right after `<`")
         );
     }
 
