@@ -17,11 +17,14 @@ fn line_col(text: &str, at: usize) -> (usize, usize) {
 }
 
 /// End (exclusive) of the tag starting at `start` (`<…>`), skipping `>` inside quoted
-/// attribute values; `None` if the text ends first.
+/// attribute values; `None` if the text ends first or a `<` comes first (XML allows no `<`
+/// in a tag, quoted or not), so that no scan runs past the next tag and a scan of every tag
+/// stays linear in the text, whatever its quotes.
 fn tag_end(bytes: &[u8], start: usize) -> Option<usize> {
     let mut quote = None;
     for (i, &b) in bytes.iter().enumerate().skip(start + 1) {
         match (quote, b) {
+            (_, b'<') => return None,
             (None, b'"' | b'\'') => quote = Some(b),
             (Some(q), _) if b == q => quote = None,
             (None, b'>') => return Some(i + 1),
@@ -69,17 +72,17 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
             }
             Some(end)
         } else {
-            // A quote that never closes (malformed text; the parser will refuse it) must not
-            // end the scan: the elements after it still count toward the bounds, or a deep
-            // nest behind one stray `"` reaches the parser unchecked. Such a tag ends at its
-            // first `>`.
+            // A malformed tag (a quote that never closes, a `<` inside; the parser will refuse
+            // it) must not end the scan: the elements after it still count toward the
+            // bounds, or a deep nest behind one stray `"` reaches the parser unchecked. Such
+            // a tag ends where the next one begins.
             let end = tag_end(bytes, start).or_else(|| {
-                bytes[start..]
+                bytes[start + 1..]
                     .iter()
-                    .position(|&b| b == b'>')
-                    .map(|e| start + e + 1)
+                    .position(|&b| b == b'<')
+                    .map(|e| start + 1 + e)
             })?;
-            let inner = &bytes[start + 1..end - 1];
+            let inner = &bytes[start + 1..(end - 1).max(start + 1)];
             if inner.first() == Some(&b'/') {
                 depth = depth.saturating_sub(1);
             } else {
@@ -396,6 +399,10 @@ mod tests {
         let deep = format!("<robot q=\"x>{}", "<visual>".repeat(MAX_URDF_DEPTH + 10));
         let m = check_bounds(&deep).expect("the nest is over the depth limit");
         assert!(m.contains("MAX_URDF_DEPTH"), "{m}");
+        // Tags with a `<` inside, or none between them, are scanned once each.
+        assert_eq!(check_bounds("<<<robot q=\"<a\" b=\"c>"), None);
+        let deep = format!("<robot \"{}", "<visual>".repeat(MAX_URDF_DEPTH + 10));
+        assert!(check_bounds(&deep).is_some_and(|m| m.contains("MAX_URDF_DEPTH")));
     }
 
     #[test]
