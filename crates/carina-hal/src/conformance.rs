@@ -119,6 +119,47 @@ fn wait_terminal(
     }
 }
 
+/// Waits until the arm is at rest: its reported joint speeds, and its motion over one poll,
+/// are low enough that it could not move `position_tolerance_rad` in `test_move_duration_s`.
+/// Returns its positions then.
+fn wait_at_rest(
+    arm: &dyn Arm,
+    clock: &dyn Clock,
+    cfg: &ConformanceConfig,
+) -> std::result::Result<Vec<f64>, ConformanceFailure> {
+    let rest_rad_per_s = cfg.position_tolerance_rad / cfg.test_move_duration_s;
+    let start = clock.now();
+    let mut last: Option<Vec<f64>> = None;
+    loop {
+        let s = ok_or("arm.joint_state", arm.joint_state())?;
+        let reported = max_abs(s.velocities_rad_per_s.iter().copied());
+        let seen = last.as_ref().map(|q| {
+            max_abs(q.iter().zip(&s.positions_rad).map(|(a, b)| a - b)) / cfg.poll.as_secs_f64()
+        });
+        if let Some(seen) = seen
+            && reported.max(seen) <= rest_rad_per_s
+        {
+            return Ok(s.positions_rad);
+        }
+        if clock.now() - start > cfg.settle_timeout {
+            return Err(fail(
+                "arm.stop",
+                format!(
+                    "arm still moving ({:.2e} rad/s) {:?} after stop",
+                    reported.max(seen.unwrap_or(0.0)),
+                    cfg.settle_timeout
+                ),
+            ));
+        }
+        last = Some(s.positions_rad);
+        clock.sleep(cfg.poll);
+    }
+}
+
+fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values.map(f64::abs).fold(0.0, f64::max)
+}
+
 /// Checks an arm: state shape and limits, a small move that finishes at its target, stop,
 /// refusal of malformed trajectories and of trajectories not starting at the current state,
 /// and unknown motion ids.
@@ -200,7 +241,21 @@ pub fn check_arm(arm: &dyn Arm, clock: &dyn Clock, cfg: &ConformanceConfig) -> O
             format!("expected Stopped after stop(), got {st2:?}"),
         ));
     }
-    let q_stop = ok_or("arm.joint_state", arm.joint_state())?.positions_rad;
+    // A real arm decelerates after stop (UR: stopj); what it must not do is move again.
+    let q_stop = wait_at_rest(arm, clock, cfg)?;
+    // Stopped at 30 % of the move, it must come to rest well short of the move's end.
+    let j = q_stop.len() - 1;
+    let planned_rad = back.points.last().map_or(0.0, |p| p.positions_rad[j]) - s1.positions_rad[j];
+    let covered = (q_stop[j] - s1.positions_rad[j]) / planned_rad;
+    if covered > 0.75 {
+        return Err(fail(
+            "arm.stop",
+            format!(
+                "arm went on to {:.0} % of the move after stop at 30 %",
+                covered * 100.0
+            ),
+        ));
+    }
     clock.sleep(Duration::from_secs_f64(cfg.test_move_duration_s));
     let q_later = ok_or("arm.joint_state", arm.joint_state())?.positions_rad;
     let drift = q_stop

@@ -101,6 +101,51 @@ fn conformance_catches_an_arm_that_ignores_stop() {
     assert_eq!(err.check, "arm.stop", "{err}");
 }
 
+/// An arm that reports Stopped after stop() but finishes the motion anyway.
+struct LyingStopArm {
+    inner: DummyArm,
+    stopped: std::sync::atomic::AtomicBool,
+}
+impl Arm for LyingStopArm {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn joint_limits(&self) -> JointLimits {
+        self.inner.joint_limits()
+    }
+    fn joint_state(&self) -> Result<JointState> {
+        self.inner.joint_state()
+    }
+    fn send_trajectory(&self, t: &Trajectory) -> Result<MotionId> {
+        self.stopped
+            .store(false, std::sync::atomic::Ordering::SeqCst);
+        self.inner.send_trajectory(t)
+    }
+    fn motion_status(&self, id: MotionId) -> Result<MotionStatus> {
+        if self.stopped.load(std::sync::atomic::Ordering::SeqCst) {
+            return Ok(MotionStatus::Stopped);
+        }
+        self.inner.motion_status(id)
+    }
+    fn stop(&self) -> Result<()> {
+        self.stopped
+            .store(true, std::sync::atomic::Ordering::SeqCst);
+        Ok(())
+    }
+}
+
+#[test]
+fn conformance_catches_an_arm_that_reports_stopped_but_goes_on() {
+    let clock = Arc::new(ManualClock::new());
+    let lying = LyingStopArm {
+        inner: arm(clock.clone()),
+        stopped: Default::default(),
+    };
+    let err = conformance::check_arm(&lying, &*clock, &ConformanceConfig::default()).unwrap_err();
+    assert_eq!(err.check, "arm.stop", "{err}");
+    assert!(err.message.contains("% of the move"), "{err}");
+}
+
 #[test]
 fn dummy_arm_follows_the_trajectory_in_clock_time() {
     let clock = Arc::new(ManualClock::new());

@@ -53,7 +53,7 @@ pub struct ExecutedCut {
 }
 
 /// How a re-imaged cut compares with its plan.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct KerfCheck {
     /// Re-imaged points compared.
     pub points: usize,

@@ -331,19 +331,6 @@ impl PhysRobot {
             .collect()
     }
 
-    /// Actual joint velocities (rad/s or m/s).
-    pub fn velocities(&self, world: &PhysicsWorld) -> Result<Vec<f64>> {
-        let mb = self.multibody(world)?;
-        self.link_ids
-            .iter()
-            .map(|&id| {
-                mb.link(id)
-                    .map(|l| mb.joint_velocity(l).get(0).copied().unwrap_or(0.0) as f64)
-                    .ok_or_else(|| SimError::Physics(format!("missing multibody link {id}")))
-            })
-            .collect()
-    }
-
     /// Sets the servo targets (position and feed-forward velocity per joint).
     pub fn set_targets(
         &self,

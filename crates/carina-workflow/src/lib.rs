@@ -27,7 +27,7 @@ pub use observer::{
     CaptureWriter, NoObserver, Observer, Observers, Progress, RecordKeeper, panic_message,
 };
 pub use procedure::{Devices, Perception, run};
-pub use record::{CycleRecord, ExecutedCutRecord, Report, ToolCheckRecord};
+pub use record::{CycleRecord, Report, ToolCheckRecord};
 pub use report::{
     CycleTruth, IouSummary, ToolCheckSummary, WorkflowSummary, write_cycles_csv, write_json,
 };

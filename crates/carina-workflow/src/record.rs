@@ -40,7 +40,7 @@ pub struct CycleRecord {
     /// The previous cycle's cut as re-imaged on this cycle's snapshot, against the kerf
     /// surface it was planned to leave ([`carina_planner::ExecutedCut`]); none in cycle 0 and
     /// where too little of the kerf was seen.
-    pub executed_cut: Option<ExecutedCutRecord>,
+    pub executed_cut: Option<carina_planner::KerfCheck>,
     /// The executed-cut RMSE was at or above the supervisor's threshold (the tool is checked
     /// again before this cycle's cut).
     pub executed_cut_flagged: bool,
@@ -60,17 +60,6 @@ impl CycleRecord {
     pub fn interventions(&self) -> u32 {
         self.rejections + u32::from(self.boxes_from_supervisor)
     }
-}
-
-/// The previous cut, re-imaged.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct ExecutedCutRecord {
-    /// Re-imaged kerf points compared.
-    pub points: usize,
-    /// RMS distance of those points from the planned kerf surface (m).
-    pub rmse_m: f64,
-    /// Median signed distance (m; positive: deeper than planned, toward the wall).
-    pub median_m: f64,
 }
 
 /// What one tool check measured.

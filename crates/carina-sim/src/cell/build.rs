@@ -240,7 +240,7 @@ impl SimCell {
             samples: None,
             lateral_load_n: 0.0,
         };
-        cell.refresh_state()?;
+        cell.read_initial_state()?;
         cell.last_tip_world = Some(cell.tip_world().translation.vector.into());
         // Contacts present at the start pose fault the arms on the first step (running the
         // collision pipeline alone here would consume the body-change list the island

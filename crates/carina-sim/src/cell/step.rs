@@ -58,11 +58,25 @@ impl SimCell {
         Ok(())
     }
 
-    /// Reads the actual joint positions and velocities back from the multibodies.
+    /// Reads the actual joint positions back from the multibodies; the velocities are their
+    /// change over the step, as a robot derives them from its encoders (the multibody's own
+    /// joint velocity reads about 7e-3 rad/s on a UR10e base joint holding still: rapier's
+    /// solver velocity, not the motion the positions make).
     pub(crate) fn refresh_state(&mut self) -> Result<()> {
+        let dt_s = self.dt_s;
+        for arm in &mut self.arms {
+            let q = arm.phys.positions(&self.world)?;
+            arm.qd = q.iter().zip(&arm.q).map(|(a, b)| (a - b) / dt_s).collect();
+            arm.q = q;
+        }
+        Ok(())
+    }
+
+    /// Reads the joint positions of a cell just built (at rest: velocities zero).
+    pub(crate) fn read_initial_state(&mut self) -> Result<()> {
         for arm in &mut self.arms {
             arm.q = arm.phys.positions(&self.world)?;
-            arm.qd = arm.phys.velocities(&self.world)?;
+            arm.qd = vec![0.0; arm.q.len()];
         }
         Ok(())
     }

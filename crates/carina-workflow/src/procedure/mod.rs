@@ -409,13 +409,7 @@ impl Run<'_, '_> {
         let Some(cut) = &self.carry.last_cut else {
             return;
         };
-        rec.executed_cut = cut
-            .check(&self.points_over(frame, &cut.points_in_trachea))
-            .map(|c| crate::record::ExecutedCutRecord {
-                points: c.points,
-                rmse_m: c.rmse_m,
-                median_m: c.median_m,
-            });
+        rec.executed_cut = cut.check(&self.points_over(frame, &cut.points_in_trachea));
         rec.executed_cut_flagged = rec
             .executed_cut
             .is_some_and(|c| c.rmse_m >= self.cfg.supervisor.executed_cut_threshold_m);
