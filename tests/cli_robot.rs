@@ -77,3 +77,37 @@ fn joints_outside_limits_are_refused() {
     assert!(!o.status.success());
     assert!(err.contains("elbow_joint"), "{err}");
 }
+
+/// The case: UR's ROS-layout UR10e (REP-103 `base_link`) answers in the controller's
+/// frame, as the project's URDF does, and says which frames it used.
+#[test]
+fn a_ros_layout_urdf_answers_in_the_controllers_frame() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        root.join("crates/carina-kinematics/tests/data/ur10e_ros_industrial.urdf"),
+        dir.path().join("ur10e.urdf"),
+    )
+    .unwrap();
+    let q = ["0.3", "-1.2", "1.1", "-0.5", "1.4", "0.2"];
+    let fk = |dir: &str| {
+        let mut args = vec!["robot", "fk", "--flange", "--urdf-dir", dir];
+        args.extend(q);
+        let o = carina(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (stdout(&o), String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    let (ros, said) = fk(dir.path().to_str().unwrap());
+    let (own, _) = fk(root.join("urdf").to_str().unwrap());
+    assert!(said.contains("ROS-Industrial (base, tool0)"), "{said}");
+    let nums = |s: &str| -> Vec<f64> { s.split_whitespace().map(|v| v.parse().unwrap()).collect() };
+    let (a, b) = (nums(&ros), nums(&own));
+    assert!(
+        a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9),
+        "{ros} vs {own}"
+    );
+    assert!(
+        (a[0] + 0.853).abs() < 5e-4 && (a[1] + 0.467).abs() < 5e-4,
+        "{ros}"
+    );
+}

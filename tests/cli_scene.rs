@@ -300,3 +300,51 @@ fn help_lists_subcommands() {
     assert!(o.status.success());
     assert!(text(&o).contains("scene"));
 }
+
+#[test]
+fn the_frames_of_each_arm_are_reported_and_a_description_without_them_is_refused() {
+    let ros = "../crates/carina-kinematics/tests/data/ur10e_ros_industrial.urdf";
+    let v = variant(
+        "ros_frames",
+        "\"../urdf/ur10e.urdf\"",
+        &format!("\"{ros}\""),
+    );
+    let o = carina(&["scene", "check", v.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(
+        t.contains("frames of robots.ur10e: ROS-Industrial (base, tool0): base `base`, flange `tool0`, root `base_link`")
+            && t.contains("frames of robots.ur5: Carina (base_link, wrist_3_link)"),
+        "{t}"
+    );
+    // The same description without its `base` link: REP-103's base_link alone is refused.
+    let dir = tempfile::tempdir().unwrap();
+    let text_ros = std::fs::read_to_string(scene("").join(ros)).unwrap();
+    let no_base = text_ros
+        .replace("  <link name=\"base\"/>\n", "")
+        .replace(
+            "  <joint name=\"base_link-base_fixed_joint\" type=\"fixed\">\n    <parent link=\"base_link\"/>\n    <child link=\"base\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 3.141592653589793\"/>\n  </joint>\n",
+            "",
+        );
+    assert!(
+        !no_base.contains("\"base\""),
+        "the base link was not removed"
+    );
+    let urdf = dir.path().join("ur10e_no_base.urdf");
+    std::fs::write(&urdf, no_base).unwrap();
+    let v = variant(
+        "ros_no_base",
+        "\"../urdf/ur10e.urdf\"",
+        &format!("\"{}\"", urdf.display()),
+    );
+    let o = carina(&["scene", "check", v.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("robots.ur10e.urdf")
+            && t.contains("ur10e_no_base.urdf")
+            && t.contains("ambiguous robot frames")
+            && t.contains("`base_link_inertia`"),
+        "{t}"
+    );
+}

@@ -25,7 +25,8 @@ pub struct ArmArgs {
     /// Folder with ur10e.urdf, ur5.urdf, cautery_tool.urdf and camera_mount.urdf.
     #[arg(long, default_value = "urdf")]
     pub urdf_dir: PathBuf,
-    /// Report the flange (wrist_3_link) instead of the tool point.
+    /// Report the flange (the controller's tool flange: `tool0`, or `wrist_3_link` in this
+    /// project's URDFs) instead of the tool point.
     #[arg(long)]
     pub flange: bool,
 }
@@ -68,7 +69,11 @@ fn load(args: &ArmArgs) -> Result<ArmModel> {
         }
         (ArmName::Ur5, true) => ArmModel::ur5_from_urdf(d.join("ur5.urdf"), None),
     };
-    arm.with_context(|| format!("loading the {:?} from {}", args.arm, d.display()))
+    let arm = arm.with_context(|| format!("loading the {:?} from {}", args.arm, d.display()))?;
+    if let Some(f) = arm.frames() {
+        eprintln!("frames: {f}");
+    }
+    Ok(arm)
 }
 
 fn six(v: &[f64], what: &str) -> Result<[f64; 6]> {

@@ -1,8 +1,9 @@
 //! Where the camera is: the UR5 carries it on its flange through the camera-mount URDF.
 //!
 //! `world_from_camera = world_from_ur5_base · ur5_base_from_flange(q) · flange_from_camera_optical`
-//! (UR5 chain `base_link → wrist_3_link` from the scene's UR5 URDF, the mount's
-//! `flange → camera_optical` from `camera.mount_urdf`).
+//! (UR5 chain from the controller's base to its flange, as [`carina_kinematics::ArmFrames`]
+//! names them in the scene's UR5 URDF; the mount's `flange → camera_optical` from
+//! `camera.mount_urdf`).
 
 use crate::{CameraError, Result};
 use carina_core::Pose;

@@ -1,9 +1,10 @@
 //! A UR arm model: the URDF chain, its closed-form IK, the mounted tool and the joint limits.
 
 use crate::chain::SerialChain;
+use crate::frames::ArmFrames;
 use crate::trajectory::CartesianLineSpec;
 use crate::ur_ik::{UrDh, UrIk, fit_to_limits, weighted_distance_sq};
-use crate::urdf_load::{load_chain, load_fixed_transform};
+use crate::urdf_load::{load_chain, load_fixed_transform, read_robot};
 use crate::{KinematicsError, Result};
 use carina_core::{ForwardKinematics, JointLimits, Pose, Trajectory};
 use nalgebra::{Matrix6, Point3};
@@ -14,11 +15,6 @@ use std::path::Path;
 /// limits; these are conservative against UR's own joint acceleration maximum. Override them with
 /// [`ArmModel::set_acceleration_limits`].
 pub const DEFAULT_ACCEL_RAMP_S: f64 = 0.5;
-
-/// Link names of this project's UR URDFs.
-pub const UR_BASE_LINK: &str = "base_link";
-/// The flange link (DH frame 6) of this project's UR URDFs.
-pub const UR_FLANGE_LINK: &str = "wrist_3_link";
 
 /// A tool (or camera mount) URDF and the two links whose fixed transform is `flange_from_tcp`.
 #[derive(Debug, Clone, Copy)]
@@ -39,6 +35,7 @@ pub struct ArmModel {
     flange_from_tcp: Pose,
     limits: JointLimits,
     ik_weights: [f64; 6],
+    frames: Option<ArmFrames>,
 }
 
 impl ArmModel {
@@ -58,15 +55,15 @@ impl ArmModel {
         Self::from_chain(chain, flange_from_tcp)
     }
 
-    /// The UR10e from `urdf` (`base_link` → `wrist_3_link`) with the cautery tool's
-    /// `flange` → `tcp` transform from `tool_urdf`, if given.
+    /// The UR10e from `urdf` (the controller's base → flange, [`ArmFrames::resolve`]) with the
+    /// cautery tool's `flange` → `tcp` transform from `tool_urdf`, if given.
     pub fn ur10e_from_urdf(urdf: impl AsRef<Path>, tool_urdf: Option<&Path>) -> Result<Self> {
         let tool = tool_urdf.map(|p| ToolMount {
             urdf: p,
             flange_link: "flange",
             tcp_link: "tcp",
         });
-        Self::load(urdf, UR_BASE_LINK, UR_FLANGE_LINK, tool)
+        Self::load_ur(urdf.as_ref(), tool)
     }
 
     /// The UR5 from `urdf` with the camera mount's `flange` → `camera_optical` transform from
@@ -77,7 +74,40 @@ impl ArmModel {
             flange_link: "flange",
             tcp_link: "camera_optical",
         });
-        Self::load(urdf, UR_BASE_LINK, UR_FLANGE_LINK, tool)
+        Self::load_ur(urdf.as_ref(), tool)
+    }
+
+    /// A UR description, its frames found by name ([`ArmFrames::resolve`]).
+    fn load_ur(urdf: &Path, tool: Option<ToolMount<'_>>) -> Result<Self> {
+        let robot = read_robot(urdf)?;
+        let frames = ArmFrames::resolve(&robot, urdf)?;
+        let chain = frames.chain(&robot, urdf)?;
+        let flange_from_tcp = match tool {
+            Some(t) => load_fixed_transform(t.urdf, t.flange_link, t.tcp_link)?,
+            None => Pose::identity(),
+        };
+        let mut arm = Self::from_chain(chain, flange_from_tcp)?;
+        arm.frames = Some(frames);
+        Ok(arm)
+    }
+
+    /// The controller frames the arm was loaded with (none when built from a chain or from
+    /// explicitly named links).
+    pub fn frames(&self) -> Option<&ArmFrames> {
+        self.frames.as_ref()
+    }
+
+    /// `base_from_root`: where the URDF's root link sits in the controller's base frame
+    /// (identity unless the description is ROS-Industrial's).
+    pub fn base_from_root(&self) -> Pose {
+        self.frames
+            .as_ref()
+            .map_or(Pose::identity(), |f| f.base_from_root)
+    }
+
+    /// The link the tool is bolted to (the controller's flange frame).
+    pub fn flange_link(&self) -> &str {
+        &self.chain.tip_link
     }
 
     /// Builds the arm from a loaded chain (it must have the UR DH structure, see
@@ -98,6 +128,7 @@ impl ArmModel {
             flange_from_tcp,
             limits,
             ik_weights: [1.0; 6],
+            frames: None,
         })
     }
 

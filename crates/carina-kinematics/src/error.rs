@@ -53,6 +53,15 @@ pub enum KinematicsError {
         /// What is wrong.
         message: String,
     },
+    /// A UR description does not say which links are the controller's base and flange frames
+    /// (see [`crate::frames`]); the message names the links.
+    #[error("{path}: ambiguous robot frames: {message}")]
+    AmbiguousFrames {
+        /// The file.
+        path: PathBuf,
+        /// Which links were found, and which are missing.
+        message: String,
+    },
     /// The joints do not form a chain from the base link to the tip link.
     #[error("{path}: {element}: broken kinematic chain: {message}")]
     BrokenChain {

@@ -24,6 +24,7 @@
 pub mod arm;
 pub mod chain;
 pub mod error;
+pub mod frames;
 pub mod shapes;
 pub mod trajectory;
 pub mod ur_ik;
@@ -33,12 +34,13 @@ mod xml_check;
 pub use arm::{ArmModel, ToolMount, q6};
 pub use chain::{ChainElement, JointKind, JointLimit, SerialChain};
 pub use error::{KinematicsError, Result};
+pub use frames::{ArmFrames, FrameConvention};
 pub use shapes::{
     LinkElement, LinkShape, ShapeSet, UrdfShape, link_elements, link_shapes, tool_visual_shapes,
 };
 pub use trajectory::{CartesianLineSpec, cartesian_line, joint_trajectory};
 pub use ur_ik::{UrDh, UrIk};
 pub use urdf_load::{
-    MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, chain_from_robot, load_chain,
-    load_fixed_transform, parse_robot, read_robot,
+    MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, MAX_URDF_PI_BYTES, chain_from_robot,
+    load_chain, load_fixed_transform, parse_robot, read_robot,
 };

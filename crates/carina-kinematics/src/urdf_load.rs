@@ -12,12 +12,17 @@
 //!   elements used to overflow the stack);
 //! * element count: at most [`MAX_URDF_ELEMENTS`];
 //! * no DTD: a `<!DOCTYPE …[…]>` internal subset or any `<!ENTITY` declaration is rejected
-//!   (that is how an entity-expansion bomb is written; URDF never needs one).
+//!   (that is how an entity-expansion bomb is written; URDF never needs one);
+//! * processing instructions (`<?xml …?>`) at most [`MAX_URDF_PI_BYTES`] long.
+//!
+//! The same pass refuses, as malformed XML, what would hide the rest of the text from it: a
+//! comment, CDATA section or processing instruction that never ends, and a tag without a name.
 //!
 //! Breaking one is a [`KinematicsError::Limit`] naming the file, the limit and the line/column,
 //! returned in well under a second and a few MB whatever the input.
 
 use crate::chain::{ChainElement, JointKind, JointLimit, SerialChain};
+use crate::xml_check::Refusal;
 use crate::{KinematicsError, Result};
 use carina_core::Pose;
 use carina_core::pose::pose_from_xyz_rpy;
@@ -32,6 +37,9 @@ pub const MAX_URDF_BYTES: u64 = 4 << 20;
 pub const MAX_URDF_DEPTH: usize = 64;
 /// Most elements accepted in one URDF.
 pub const MAX_URDF_ELEMENTS: usize = 100_000;
+/// Longest processing instruction accepted (bytes, `<?` to `?>`): the XML declaration is
+/// about 40; the XML reader takes time quadratic in a long one (1.1 s for 211 KB).
+pub const MAX_URDF_PI_BYTES: usize = 1024;
 
 /// Reads and parses a URDF file within the [bounds](self#bounds); errors name the file.
 pub fn read_robot(path: &Path) -> Result<Robot> {
@@ -94,11 +102,20 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Robot> {
             message: format!("text larger than {MAX_URDF_BYTES} bytes (limit MAX_URDF_BYTES)"),
         });
     }
-    if let Some(message) = crate::xml_check::check_bounds(text) {
-        return Err(KinematicsError::Limit {
-            path: path.to_path_buf(),
-            message,
-        });
+    match crate::xml_check::check_bounds(text) {
+        Some(Refusal::Limit(message)) => {
+            return Err(KinematicsError::Limit {
+                path: path.to_path_buf(),
+                message,
+            });
+        }
+        Some(Refusal::Malformed(message)) => {
+            return Err(KinematicsError::Xml {
+                path: path.to_path_buf(),
+                message,
+            });
+        }
+        None => {}
     }
     urdf_rs::read_from_string(text).map_err(|e| {
         let mut message = xml_position_first(&e.to_string());

@@ -2,7 +2,7 @@
 //! parser sees the text, one locates nesting errors (line, column, element) — the URDF parser
 //! reports improper nesting without a position. Neither recurses, whatever the input.
 
-use crate::urdf_load::{MAX_URDF_DEPTH, MAX_URDF_ELEMENTS};
+use crate::urdf_load::{MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, MAX_URDF_PI_BYTES};
 
 /// Line and column (1-based, columns in bytes) of byte offset `at`.
 fn line_col(text: &str, at: usize) -> (usize, usize) {
@@ -34,11 +34,29 @@ fn tag_end(bytes: &[u8], start: usize) -> Option<usize> {
     None
 }
 
+/// Why [`check_bounds`] refused a text before the URDF parser saw it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Refusal {
+    /// A URDF bound is broken (the message names the limit and the line/column).
+    Limit(String),
+    /// The text is not XML at a point the scan must understand to count what follows: a
+    /// comment, CDATA section or processing instruction that never ends, or a tag without a
+    /// name. Left to the parser, either hid the rest of the text from the bounds (and the
+    /// parser spent seconds on what it hid).
+    Malformed(String),
+}
+
+/// Can `b` start an XML element name (ASCII letter, `_`, `:`, or any non-ASCII byte)?
+fn starts_name(b: u8) -> bool {
+    b.is_ascii_alphabetic() || b == b'_' || b == b':' || b >= 0x80
+}
+
 /// Which URDF bound `text` breaks, if any: a DTD (`<!DOCTYPE` with an internal subset, or any
 /// `<!ENTITY` declaration — the way to an entity-expansion bomb), element nesting deeper than
-/// [`MAX_URDF_DEPTH`], or more than [`MAX_URDF_ELEMENTS`] elements. The message names the
-/// limit and the line/column. One pass, no recursion, memory independent of the depth.
-pub(crate) fn check_bounds(text: &str) -> Option<String> {
+/// [`MAX_URDF_DEPTH`], or more than [`MAX_URDF_ELEMENTS`] elements; or the text is malformed
+/// where the scan must read it ([`Refusal::Malformed`]). The message names the limit or the
+/// fault and the line/column. One pass, no recursion, memory independent of the depth.
+pub(crate) fn check_bounds(text: &str) -> Option<Refusal> {
     let bytes = text.as_bytes();
     let (mut depth, mut elements, mut i) = (0usize, 0usize, 0usize);
     while let Some(off) = bytes[i..].iter().position(|&b| b == b'<') {
@@ -49,12 +67,34 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
                 .position(|w| w == pat)
                 .map(|e| start + e + pat.len())
         };
+        let unterminated = |what: &str| {
+            let (l, c) = line_col(text, start);
+            Some(Refusal::Malformed(format!(
+                "line {l}, column {c}: {what} that never ends"
+            )))
+        };
         let next = if rest.starts_with(b"<!--") {
-            find(b"-->")
+            match find(b"-->") {
+                Some(n) => n,
+                None => return unterminated("comment `<!--`"),
+            }
         } else if rest.starts_with(b"<![CDATA[") {
-            find(b"]]>")
+            match find(b"]]>") {
+                Some(n) => n,
+                None => return unterminated("CDATA section `<![CDATA[`"),
+            }
         } else if rest.starts_with(b"<?") {
-            find(b"?>")
+            match find(b"?>") {
+                Some(n) if n - start > MAX_URDF_PI_BYTES => {
+                    let (l, c) = line_col(text, start);
+                    return Some(Refusal::Limit(format!(
+                        "line {l}, column {c}: a processing instruction of {} bytes (limit MAX_URDF_PI_BYTES, {MAX_URDF_PI_BYTES})",
+                        n - start
+                    )));
+                }
+                Some(n) => n,
+                None => return unterminated("processing instruction `<?`"),
+            }
         } else if rest.starts_with(b"<!") {
             let decl: String = text[start..]
                 .chars()
@@ -66,22 +106,32 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
                 // Located only here: a line count from the start for every declaration
                 // would make a text of many `<!` quadratic.
                 let (l, c) = line_col(text, start);
-                return Some(format!(
+                return Some(Refusal::Limit(format!(
                     "line {l}, column {c}: document type definitions and entity declarations are not accepted in URDF (limit: no DTD, no `<!ENTITY`)"
-                ));
+                )));
             }
-            Some(end)
+            end
         } else {
             // A malformed tag (a quote that never closes, a `<` inside; the parser will refuse
             // it) must not end the scan: the elements after it still count toward the
             // bounds, or a deep nest behind one stray `"` reaches the parser unchecked. Such
             // a tag ends where the next one begins.
-            let end = tag_end(bytes, start).or_else(|| {
+            let name_at = start + 1 + usize::from(bytes.get(start + 1) == Some(&b'/'));
+            if !bytes.get(name_at).copied().is_some_and(starts_name) {
+                let (l, c) = line_col(text, start);
+                return Some(Refusal::Malformed(format!(
+                    "line {l}, column {c}: tag without an element name right after `<`"
+                )));
+            }
+            let Some(end) = tag_end(bytes, start).or_else(|| {
                 bytes[start + 1..]
                     .iter()
                     .position(|&b| b == b'<')
                     .map(|e| start + 1 + e)
-            })?;
+            }) else {
+                // The last tag never closes: the parser refuses it, and nothing follows.
+                return None;
+            };
             let inner = &bytes[start + 1..(end - 1).max(start + 1)];
             if inner.first() == Some(&b'/') {
                 depth = depth.saturating_sub(1);
@@ -89,24 +139,23 @@ pub(crate) fn check_bounds(text: &str) -> Option<String> {
                 elements += 1;
                 if elements > MAX_URDF_ELEMENTS {
                     let (l, c) = line_col(text, start);
-                    return Some(format!(
+                    return Some(Refusal::Limit(format!(
                         "line {l}, column {c}: more than {MAX_URDF_ELEMENTS} elements (limit MAX_URDF_ELEMENTS)"
-                    ));
+                    )));
                 }
                 if inner.last() != Some(&b'/') {
                     depth += 1;
                     if depth > MAX_URDF_DEPTH {
                         let (l, c) = line_col(text, start);
-                        return Some(format!(
+                        return Some(Refusal::Limit(format!(
                             "line {l}, column {c}: elements nested deeper than {MAX_URDF_DEPTH} levels (limit MAX_URDF_DEPTH)"
-                        ));
+                        )));
                     }
                 }
             }
-            Some(end)
+            end
         };
-        // An unterminated construct is left to the parser (and `locate_nesting_error`).
-        i = next?;
+        i = next;
         if i >= bytes.len() {
             break;
         }
@@ -204,9 +253,61 @@ pub(crate) fn locate_quoted_value(text: &str, message: &str) -> Option<String> {
     if value.is_empty() {
         return locate_empty_attribute(text);
     }
-    let at = text.find(&value)?;
+    let at = text
+        .find(&value)
+        .or_else(|| find_decoded_attribute(text, &value))?;
     let (l, c) = line_col(text, at);
     Some(format!("line {l}, column {c}: the value {value:?}"))
+}
+
+/// Where an attribute value that reads `value` once its character references are decoded
+/// (`cam&#x41;era` for `camAera`) starts in `text`.
+fn find_decoded_attribute(text: &str, value: &str) -> Option<usize> {
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    while let Some(off) = bytes[i..].iter().position(|&b| b == b'=') {
+        let at = i + off + 1;
+        i = at;
+        let Some(&q @ (b'"' | b'\'')) = bytes.get(at) else {
+            continue;
+        };
+        let len = bytes[at + 1..].iter().position(|&b| b == q)?;
+        let raw = &text[at + 1..at + 1 + len];
+        if raw.contains('&') && decode_references(raw).as_deref() == Some(value) {
+            return Some(at + 1);
+        }
+        i = at + 1 + len;
+    }
+    None
+}
+
+/// `raw` with XML's predefined entities and character references decoded; `None` for an
+/// unknown or unterminated one.
+fn decode_references(raw: &str) -> Option<String> {
+    let mut out = String::with_capacity(raw.len());
+    let mut rest = raw;
+    while let Some(amp) = rest.find('&') {
+        out.push_str(&rest[..amp]);
+        let semi = rest[amp..].find(';')? + amp;
+        let name = &rest[amp + 1..semi];
+        out.push(match name {
+            "lt" => '<',
+            "gt" => '>',
+            "amp" => '&',
+            "quot" => '"',
+            "apos" => '\'',
+            _ => {
+                let code = match name.strip_prefix("#x").or_else(|| name.strip_prefix("#X")) {
+                    Some(hex) => u32::from_str_radix(hex, 16).ok()?,
+                    None => name.strip_prefix('#')?.parse().ok()?,
+                };
+                char::from_u32(code)?
+            }
+        });
+        rest = &rest[semi + 1..];
+    }
+    out.push_str(rest);
+    Some(out)
 }
 
 /// Locates stray text the XML reader names as `found Characters(…)` where it expected a tag
@@ -397,12 +498,67 @@ mod tests {
     #[test]
     fn a_stray_quote_does_not_hide_a_deep_nest_from_the_bounds() {
         let deep = format!("<robot q=\"x>{}", "<visual>".repeat(MAX_URDF_DEPTH + 10));
-        let m = check_bounds(&deep).expect("the nest is over the depth limit");
-        assert!(m.contains("MAX_URDF_DEPTH"), "{m}");
-        // Tags with a `<` inside, or none between them, are scanned once each.
-        assert_eq!(check_bounds("<<<robot q=\"<a\" b=\"c>"), None);
+        let limit = |r: Option<Refusal>| matches!(r, Some(Refusal::Limit(m)) if m.contains("MAX_URDF_DEPTH"));
+        assert!(limit(check_bounds(&deep)));
+        // Tags with a `<` inside are scanned once each.
+        assert_eq!(check_bounds("<robot q=\"<a\" b=\"c>"), None);
         let deep = format!("<robot \"{}", "<visual>".repeat(MAX_URDF_DEPTH + 10));
-        assert!(check_bounds(&deep).is_some_and(|m| m.contains("MAX_URDF_DEPTH")));
+        assert!(limit(check_bounds(&deep)));
+    }
+
+    #[test]
+    fn a_value_written_with_character_references_is_located() {
+        let text = "<robot>\n  <parent link=\"cam&#x41;era&#95;b&amp;ody\"/>";
+        assert_eq!(
+            locate_quoted_value(
+                text,
+                "invalid type: string \"camAera_b&ody\", expected a sequence"
+            )
+            .as_deref(),
+            Some("line 2, column 17: the value \"camAera_b&ody\"")
+        );
+        assert_eq!(decode_references("a&bogus;"), None);
+        assert_eq!(decode_references("&#65;&#x42;&lt;").as_deref(), Some("AB<"));
+    }
+
+    #[test]
+    fn what_would_hide_the_rest_from_the_scan_is_refused_where_it_is() {
+        let deep = "<visual>".repeat(MAX_URDF_DEPTH + 10);
+        let malformed = |t: &str| match check_bounds(t) {
+            Some(Refusal::Malformed(m)) => m,
+            other => panic!("{t:?}: {other:?}"),
+        };
+        // An unterminated comment, CDATA section or processing instruction in front of a
+        // deep nest (the nest reached the parser: 0.9 s for 256 KiB).
+        for (open, what) in [
+            ("<!--", "comment"),
+            ("<![CDATA[", "CDATA"),
+            ("<?xml", "processing instruction"),
+        ] {
+            let m = malformed(&format!("<robot>\n  {open} {deep}"));
+            assert!(
+                m.starts_with("line 2, column 3: ") && m.contains(what),
+                "{m}"
+            );
+        }
+        // A long processing instruction (the XML reader is quadratic in its length).
+        let pi = format!(
+            "<?xml {}?><robot name=\"x\"/>",
+            "a".repeat(MAX_URDF_PI_BYTES)
+        );
+        assert!(
+            matches!(check_bounds(&pi), Some(Refusal::Limit(m)) if m.contains("MAX_URDF_PI_BYTES"))
+        );
+        assert_eq!(
+            check_bounds("<?xml version=\"1.0\"?>\n<robot name=\"x\"/>"),
+            None
+        );
+        // Tags without a name: `<->`, `<\0`, `</ robot>`, `<<robot`.
+        for t in ["<->", "<\0x>", "<robot></ robot>", "<<robot>"] {
+            assert!(malformed(t).contains("without an element name"), "{t:?}");
+        }
+        // Names may start with a letter, `_`, `:` or any non-ASCII character.
+        assert_eq!(check_bounds("<_a><:b/><é/></_a>"), None);
     }
 
     #[test]

@@ -125,14 +125,41 @@ pub fn merge_tool(
     Ok(merged)
 }
 
+/// rapier3d-urdf 0.36 squeezes an *empty* root link away and anchors its fixed children at
+/// the loader's shift, dropping their joint origins: REP-103's empty `base_link` with
+/// `base_link_inertia` at Rz(π) would stand rotated by π. An empty root therefore gets a token
+/// mass (1 kg, 1e-3 kg·m²) in the copy the loader sees, so that it stays the anchor; the root
+/// is fixed, so the mass moves nothing. `None` when no root is empty.
+fn anchor_empty_roots(robot: &Robot) -> Option<Robot> {
+    let is_root = |l: &urdf_rs::Link| !robot.joints.iter().any(|j| j.child.link == l.name);
+    let is_empty = |l: &urdf_rs::Link| {
+        let i = &l.inertial.inertia;
+        l.visual.is_empty()
+            && l.collision.is_empty()
+            && l.inertial.mass.value == 0.0
+            && [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz] == [0.0; 6]
+    };
+    if !robot.links.iter().any(|l| is_root(l) && is_empty(l)) {
+        return None;
+    }
+    let mut copy = robot.clone();
+    for l in copy.links.iter_mut().filter(|l| is_root(l) && is_empty(l)) {
+        l.inertial.mass.value = 1.0;
+        let i = &mut l.inertial.inertia;
+        (i.ixx, i.iyy, i.izz) = (1e-3, 1e-3, 1e-3);
+    }
+    Some(copy)
+}
+
 /// What to insert and how.
 pub struct RobotSpec<'a> {
     /// The (merged) robot description.
     pub robot: &'a Robot,
     /// The file it came from (for error messages).
     pub path: &'a Path,
-    /// `world_from_root`.
-    pub world_from_base: Pose,
+    /// `world_from_root`: where the URDF's root link stands (the controller's base composed
+    /// with [`carina_kinematics::ArmModel::base_from_root`]).
+    pub world_from_root: Pose,
     /// Moving joints to drive, in order.
     pub joint_names: &'a [String],
     /// Initial joint positions (rad or m), one per joint.
@@ -160,11 +187,16 @@ impl PhysRobot {
             make_roots_fixed: true,
             squeeze_empty_fixed_links: true,
             enable_joint_collisions: false,
-            shift: pose_to_rapier(&spec.world_from_base),
+            shift: pose_to_rapier(&spec.world_from_root),
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             ..UrdfLoaderOptions::default()
         };
-        let urdf = UrdfRobot::from_robot(spec.robot, options, Path::new("."));
+        let anchored = anchor_empty_roots(spec.robot);
+        let urdf = UrdfRobot::from_robot(
+            anchored.as_ref().unwrap_or(spec.robot),
+            options,
+            Path::new("."),
+        );
         // Names of the link of every collider, before insertion consumes the robot.
         let link_names: Vec<String> = urdf
             .links

@@ -10,7 +10,7 @@
 use crate::model_path;
 use carina_core::scene::ToolCheckMode;
 use carina_core::scene::{ArmConfig, Scene};
-use carina_kinematics::{ArmModel, read_robot};
+use carina_kinematics::{ArmFrames, ArmModel, read_robot};
 use carina_perception::onnx::check_model_file;
 use carina_sim::cell::{CAUTERY_URDF, GRIPPER_JOINT, GRIPPER_URDF};
 use carina_sim::robot::merge_tool;
@@ -38,6 +38,7 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
         ("<the gripper, next to the scene's folder>", &gripper),
     ];
     let mut robots = Vec::new();
+    let mut arm_frames: Vec<String> = Vec::new();
     for (field, file) in urdfs {
         if !file.is_file() {
             problems.push(at(field, format!("file {} does not exist", file.display())));
@@ -83,11 +84,25 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
             ),
         ];
         for (field, cfg, arm_path, arm_r, tool_path, tool_r, is_ur10e) in arms {
-            if let Err(e) = merge_tool(arm_r, arm_path, "wrist_3_link", tool_r, tool_path, "flange")
-            {
+            let frames = match ArmFrames::resolve(arm_r, arm_path) {
+                Ok(f) => f,
+                Err(e) => {
+                    problems.push(at(&format!("{field}.urdf"), e.to_string()));
+                    continue;
+                }
+            };
+            if let Err(e) = merge_tool(
+                arm_r,
+                arm_path,
+                &frames.flange_link,
+                tool_r,
+                tool_path,
+                "flange",
+            ) {
                 problems.push(at(&format!("{field}.urdf"), e.to_string()));
                 continue;
             }
+            arm_frames.push(format!("{field}: {frames}"));
             check_arm(
                 field,
                 cfg,
@@ -139,7 +154,12 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
     }
 
     if problems.is_empty() {
-        Ok(format!("{}  ({})", scene.summary(), path.display()))
+        let mut out = format!("{}  ({})", scene.summary(), path.display());
+        for f in &arm_frames {
+            out.push_str("\n  frames of ");
+            out.push_str(f);
+        }
+        Ok(out)
     } else {
         Err(problems)
     }

@@ -32,7 +32,9 @@ pub struct CellRobots {
     camera_mount: Option<RecordedRobot>,
     gripper: Option<(RecordedRobot, Pose)>,
     world_from_ur10e_base: Pose,
+    world_from_ur10e_root: Pose,
     world_from_ur5_base: Pose,
+    world_from_ur5_root: Pose,
     /// The UR5's model, for its flange (where the camera mount sits).
     ur5_model: ArmModel,
 }
@@ -45,7 +47,14 @@ impl CellRobots {
         ur10e: (&ArmModel, Pose),
         ur5: (&ArmModel, Pose),
     ) -> carina_viz::Result<Self> {
-        let root = |a: &ArmModel| a.chain().link_names()[0].to_owned();
+        // The URDFs are drawn from their roots (REP-103's `base_link` in UR's ROS layout),
+        // which stand at `world_from_base · base_from_root`.
+        let root = |a: &ArmModel| {
+            a.frames().map_or_else(
+                || a.chain().link_names()[0].to_owned(),
+                |f| f.root_link.clone(),
+            )
+        };
         let tool_shapes = carina_kinematics::tool_visual_shapes(urdfs.tool).map_err(|e| {
             carina_viz::VizError::Robot {
                 path: urdfs.tool.to_path_buf(),
@@ -67,7 +76,9 @@ impl CellRobots {
                 })
                 .transpose()?,
             world_from_ur10e_base: ur10e.1,
+            world_from_ur10e_root: ur10e.1 * ur10e.0.base_from_root(),
             world_from_ur5_base: ur5.1,
+            world_from_ur5_root: ur5.1 * ur5.0.base_from_root(),
             ur5_model: ur5.0.clone(),
         })
     }
@@ -90,8 +101,8 @@ impl CellRobots {
     pub fn log_pose(&self, recorder: &Recorder, pose: &CellPose) {
         let world_from_ur5_flange =
             self.world_from_ur5_base * self.ur5_model.fk_flange(&q6(&pose.ur5_q_rad));
-        recorder.log_robot_pose(&self.ur10e, &self.world_from_ur10e_base, &pose.ur10e_q_rad);
-        recorder.log_robot_pose(&self.ur5, &self.world_from_ur5_base, &pose.ur5_q_rad);
+        recorder.log_robot_pose(&self.ur10e, &self.world_from_ur10e_root, &pose.ur10e_q_rad);
+        recorder.log_robot_pose(&self.ur5, &self.world_from_ur5_root, &pose.ur5_q_rad);
         recorder.log_robot_pose(&self.tool, &pose.world_from_tool_tip, &[]);
         if let Some(m) = &self.camera_mount {
             recorder.log_robot_pose(m, &world_from_ur5_flange, &[]);

@@ -39,12 +39,19 @@ struct ArmParts {
 fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts> {
     let arm = read_urdf(arm_urdf)?;
     let tool = read_urdf(tool_urdf)?;
-    let robot = merge_tool(&arm, arm_urdf, "wrist_3_link", &tool, tool_urdf, "flange")?;
     let kin = if ur10e {
         ArmModel::ur10e_from_urdf(arm_urdf, Some(tool_urdf))?
     } else {
         ArmModel::ur5_from_urdf(arm_urdf, Some(tool_urdf))?
     };
+    let robot = merge_tool(
+        &arm,
+        arm_urdf,
+        kin.flange_link(),
+        &tool,
+        tool_urdf,
+        "flange",
+    )?;
     Ok(ArmParts { robot, kin })
 }
 
@@ -115,7 +122,7 @@ impl SimCell {
                 &RobotSpec {
                     robot: &parts.robot,
                     path: urdf,
-                    world_from_base,
+                    world_from_root: world_from_base * parts.kin.base_from_root(),
                     joint_names: &limits.names,
                     q0: &cfg.home_q_rad,
                     max_effort: &limits.max_effort_nm,
@@ -181,7 +188,7 @@ impl SimCell {
             &RobotSpec {
                 robot: &gripper_robot,
                 path: &gripper_urdf,
-                world_from_base: world_from_gripper_base,
+                world_from_root: world_from_gripper_base,
                 joint_names: &[GRIPPER_JOINT.to_string()],
                 q0: &[0.0],
                 max_effort: &[gripper_effort],
