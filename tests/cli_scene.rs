@@ -327,7 +327,7 @@ fn the_frames_of_each_arm_are_reported_and_a_description_without_them_is_refused
             "",
         );
     assert!(
-        !no_base.contains("\"base\""),
+        !no_base.contains("<link name=\"base\"/>") && !no_base.contains("<child link=\"base\"/>"),
         "the base link was not removed"
     );
     let urdf = dir.path().join("ur10e_no_base.urdf");

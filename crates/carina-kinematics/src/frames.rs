@@ -19,7 +19,7 @@ use crate::urdf_load::chain_from_robot;
 use crate::{KinematicsError, Result};
 use carina_core::Pose;
 use nalgebra::Vector3;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 use std::path::Path;
 use urdf_rs::Robot;
@@ -155,11 +155,17 @@ impl fmt::Display for ArmFrames {
     }
 }
 
-/// The root of the tree that holds `link`: walk parent joints up (a loop is an error).
+/// The root of the tree that holds `link`: walk parent joints up (a loop is an error). One
+/// map of child → parent, so a URDF of many joints costs one pass, not one per link.
 fn root_link(robot: &Robot, path: &Path, link: &str) -> Result<String> {
+    let parent: BTreeMap<&str, &str> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j.parent.link.as_str()))
+        .collect();
     let mut current = link;
     let mut seen = BTreeSet::new();
-    while let Some(j) = robot.joints.iter().find(|j| j.child.link == current) {
+    while let Some(&up) = parent.get(current) {
         if !seen.insert(current) {
             return Err(KinematicsError::BrokenChain {
                 path: path.to_path_buf(),
@@ -167,7 +173,7 @@ fn root_link(robot: &Robot, path: &Path, link: &str) -> Result<String> {
                 message: "the joints form a loop".into(),
             });
         }
-        current = j.parent.link.as_str();
+        current = up;
     }
     Ok(current.to_owned())
 }

@@ -131,7 +131,9 @@ pub fn merge_tool(
 /// mass (1 kg, 1e-3 kg·m²) in the copy the loader sees, so that it stays the anchor; the root
 /// is fixed, so the mass moves nothing. `None` when no root is empty.
 fn anchor_empty_roots(robot: &Robot) -> Option<Robot> {
-    let is_root = |l: &urdf_rs::Link| !robot.joints.iter().any(|j| j.child.link == l.name);
+    let children: std::collections::HashSet<&str> =
+        robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    let is_root = |l: &urdf_rs::Link| !children.contains(l.name.as_str());
     let is_empty = |l: &urdf_rs::Link| {
         let i = &l.inertial.inertia;
         l.visual.is_empty()

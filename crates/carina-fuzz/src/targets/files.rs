@@ -111,6 +111,7 @@ pub fn urdf() -> Target {
         "urdf/cautery_tool.urdf",
         "urdf/camera_mount.urdf",
         "urdf/gripper.urdf",
+        "crates/carina-kinematics/tests/data/ur10e_ros_industrial.urdf",
     ]
     .iter()
     .filter_map(|f| seed_file(f))
@@ -139,6 +140,9 @@ pub fn urdf() -> Target {
             "<robot name=\"r\">",
             "</robot>",
             "<link name=\"base_link\"/>",
+            "<link name=\"base\"/>",
+            "<link name=\"tool0\"/>",
+            "<link name=\"base_link_inertia\"/>",
             "<link name=\"",
             "</link>",
             "<joint name=\"j\" type=\"revolute\">",
