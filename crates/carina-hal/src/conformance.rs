@@ -133,9 +133,9 @@ fn wait_at_rest(
     loop {
         let s = ok_or("arm.joint_state", arm.joint_state())?;
         let reported = max_abs(s.velocities_rad_per_s.iter().copied());
-        let seen = last.as_ref().map(|q| {
-            max_abs(q.iter().zip(&s.positions_rad).map(|(a, b)| a - b)) / cfg.poll.as_secs_f64()
-        });
+        let seen = last
+            .as_ref()
+            .map(|q| max_diff(q, &s.positions_rad) / cfg.poll.as_secs_f64());
         if let Some(seen) = seen
             && reported.max(seen) <= rest_rad_per_s
         {
@@ -158,6 +158,11 @@ fn wait_at_rest(
 
 fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
     values.map(f64::abs).fold(0.0, f64::max)
+}
+
+/// Largest |a_i − b_i| (rad).
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    max_abs(a.iter().zip(b).map(|(x, y)| x - y))
 }
 
 /// Checks an arm: state shape and limits, a small move that finishes at its target, stop,
@@ -203,12 +208,7 @@ pub fn check_arm(arm: &dyn Arm, clock: &dyn Clock, cfg: &ConformanceConfig) -> O
         ));
     }
     let s1 = ok_or("arm.joint_state", arm.joint_state())?;
-    let err = s1
-        .positions_rad
-        .iter()
-        .zip(&target)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let err = max_diff(&s1.positions_rad, &target);
     if err > cfg.position_tolerance_rad {
         return Err(fail(
             "arm.motion",
@@ -258,11 +258,7 @@ pub fn check_arm(arm: &dyn Arm, clock: &dyn Clock, cfg: &ConformanceConfig) -> O
     }
     clock.sleep(Duration::from_secs_f64(cfg.test_move_duration_s));
     let q_later = ok_or("arm.joint_state", arm.joint_state())?.positions_rad;
-    let drift = q_stop
-        .iter()
-        .zip(&q_later)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let drift = max_diff(&q_stop, &q_later);
     if drift > cfg.position_tolerance_rad {
         return Err(fail(
             "arm.stop",

@@ -27,6 +27,14 @@ pub struct ToolMount<'a> {
     pub tcp_link: &'a str,
 }
 
+/// The tool's fixed `flange_from_tcp` (identity without a tool).
+fn flange_from_tcp(tool: Option<ToolMount<'_>>) -> Result<Pose> {
+    match tool {
+        Some(t) => load_fixed_transform(t.urdf, t.flange_link, t.tcp_link),
+        None => Ok(Pose::identity()),
+    }
+}
+
 /// A 6-joint UR arm with a tool: forward kinematics (URDF chain), closed-form IK, limits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmModel {
@@ -48,11 +56,7 @@ impl ArmModel {
         tool: Option<ToolMount<'_>>,
     ) -> Result<Self> {
         let chain = load_chain(urdf, base_link, flange_link)?;
-        let flange_from_tcp = match tool {
-            Some(t) => load_fixed_transform(t.urdf, t.flange_link, t.tcp_link)?,
-            None => Pose::identity(),
-        };
-        Self::from_chain(chain, flange_from_tcp)
+        Self::from_chain(chain, flange_from_tcp(tool)?)
     }
 
     /// The UR10e from `urdf` (the controller's base → flange, [`ArmFrames::resolve`]) with the
@@ -82,11 +86,7 @@ impl ArmModel {
         let robot = read_robot(urdf)?;
         let frames = ArmFrames::resolve(&robot, urdf)?;
         let chain = frames.chain(&robot, urdf)?;
-        let flange_from_tcp = match tool {
-            Some(t) => load_fixed_transform(t.urdf, t.flange_link, t.tcp_link)?,
-            None => Pose::identity(),
-        };
-        let mut arm = Self::from_chain(chain, flange_from_tcp)?;
+        let mut arm = Self::from_chain(chain, flange_from_tcp(tool)?)?;
         arm.frames = Some(frames);
         Ok(arm)
     }

@@ -115,9 +115,7 @@ impl ArmFrames {
             convention,
         })
     }
-}
 
-impl ArmFrames {
     /// The serial chain from the controller's base to its flange. Where the base is not
     /// above the flange (ROS-Industrial: `base` hangs off `base_link`), the chain runs from
     /// the root and starts with `base_from_root` as one fixed element.

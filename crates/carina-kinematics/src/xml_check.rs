@@ -195,7 +195,7 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
                 .chars()
                 .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
                 .collect();
-            if !name.starts_with(|c: char| c.is_alphabetic() || c == '_' || c == ':') {
+            if !name.bytes().next().is_some_and(starts_name) {
                 // `<>`, `</ name>` or `<<name`: XML wants a name right after `<` or `</`.
                 let (l, c) = pos(start);
                 return Some(format!(
