@@ -51,6 +51,12 @@ fn starts_name(b: u8) -> bool {
     b.is_ascii_alphabetic() || b == b'_' || b == b':' || b >= 0x80
 }
 
+/// Does the tag at `start` (`<` or `</`) have an element name right after it?
+fn starts_element_name(bytes: &[u8], start: usize) -> bool {
+    let name_at = start + 1 + usize::from(bytes.get(start + 1) == Some(&b'/'));
+    bytes.get(name_at).copied().is_some_and(starts_name)
+}
+
 /// Which URDF bound `text` breaks, if any: a DTD (`<!DOCTYPE` with an internal subset, or any
 /// `<!ENTITY` declaration — the way to an entity-expansion bomb), element nesting deeper than
 /// [`MAX_URDF_DEPTH`], or more than [`MAX_URDF_ELEMENTS`] elements; or the text is malformed
@@ -116,8 +122,7 @@ pub(crate) fn check_bounds(text: &str) -> Option<Refusal> {
             // it) must not end the scan: the elements after it still count toward the
             // bounds, or a deep nest behind one stray `"` reaches the parser unchecked. Such
             // a tag ends where the next one begins.
-            let name_at = start + 1 + usize::from(bytes.get(start + 1) == Some(&b'/'));
-            if !bytes.get(name_at).copied().is_some_and(starts_name) {
+            if !starts_element_name(bytes, start) {
                 let (l, c) = line_col(text, start);
                 return Some(Refusal::Malformed(format!(
                     "line {l}, column {c}: tag without an element name right after `<`"
@@ -181,7 +186,15 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
         } else if rest.starts_with("<?") || rest.starts_with("<!") {
             skip_to(">")
         } else {
-            let Some(end) = rest.find('>') else {
+            if !starts_element_name(bytes, start) {
+                // `<>`, `</ name>` or `<<name`: XML wants a name right after `<` or `</`.
+                let (l, c) = pos(start);
+                return Some(format!(
+                    "line {l}, column {c}: tag without an element name right after `<`"
+                ));
+            }
+            // Where the tag's `>` is, skipping any inside quoted values, as the parser does.
+            let Some(end) = tag_end(bytes, start).map(|e| e - 1 - start) else {
                 let (l, c) = pos(start);
                 return Some(format!(
                     "line {l}, column {c}: tag is never closed with `>`"
@@ -195,13 +208,6 @@ pub(crate) fn locate_nesting_error(text: &str) -> Option<String> {
                 .chars()
                 .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
                 .collect();
-            if !name.bytes().next().is_some_and(starts_name) {
-                // `<>`, `</ name>` or `<<name`: XML wants a name right after `<` or `</`.
-                let (l, c) = pos(start);
-                return Some(format!(
-                    "line {l}, column {c}: tag without an element name right after `<`"
-                ));
-            }
             if closing {
                 match stack.pop() {
                     Some((open, _)) if open == name => {}
@@ -559,6 +565,17 @@ mod tests {
         }
         // Names may start with a letter, `_`, `:` or any non-ASCII character.
         assert_eq!(check_bounds("<_a><:b/><é/></_a>"), None);
+    }
+
+    #[test]
+    fn a_quoted_greater_than_does_not_end_a_tag_for_the_nesting_scan() {
+        // `<joint name="a>b"/>` is self-closing, so the `</joint>` after it closes nothing.
+        assert_eq!(
+            locate_nesting_error("<robot>\n<joint name=\"a>b\"/>\n</joint></robot>").as_deref(),
+            Some(
+                "line 3, column 1: closing tag </joint> does not match <robot> opened at line 1, column 1"
+            )
+        );
     }
 
     #[test]
