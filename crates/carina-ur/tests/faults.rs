@@ -243,10 +243,19 @@ fn host_going_quiet_stops_the_program() {
         .with_model(|s| s.runtime_state)
         != 2));
     let took = quiet.elapsed();
-    assert!(
-        took >= Duration::from_millis(90) && took < Duration::from_millis(400),
-        "{took:?}"
-    );
+    assert!(took < Duration::from_millis(400), "{took:?}");
+    // Not early: the trip is judged on the controller's own clock (its 2 ms steps; in wall
+    // time the fake's step loop may run late steps back to back, so ~90 ms of wall time can
+    // hold the 100 ms). It trips on the first step past the watchdog.
+    let log = f.with_model(|s| s.log.join("\n"));
+    let quiet_ms: f64 = log
+        .split("no heartbeat for ")
+        .nth(1)
+        .and_then(|r| r.split(" ms").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no watchdog trip in the log: {log}"));
+    // (The log rounds to whole milliseconds.)
+    assert!((100.0..=103.0).contains(&quiet_ms), "{log}");
     assert_eq!(
         f.with_model(|s| s.out_int[script::OUT_STATUS as usize]),
         ProgramStatus::WatchdogStopped as i32
