@@ -348,3 +348,38 @@ fn the_frames_of_each_arm_are_reported_and_a_description_without_them_is_refused
         "{t}"
     );
 }
+
+#[test]
+fn scene_check_counts_collision_meshes_per_link_and_names_a_missing_search_dir() {
+    let data = "../crates/carina-kinematics/tests/data";
+    let from = "[robots.ur10e]\nurdf = \"../urdf/ur10e.urdf\"";
+    let v = variant(
+        "meshes",
+        from,
+        &format!(
+            "[robots]\nmesh_search_path = [\"{data}/meshes\"]\n\n[robots.ur10e]\nurdf = \"{data}/ur10e_meshes.urdf\""
+        ),
+    );
+    let o = carina(&["scene", "check", v.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(
+        t.contains("collision of robots.ur10e: base_link_inertia 1 mesh, shoulder_link 1 mesh, upper_arm_link 3 meshes,")
+            && t.contains("collision of robots.ur5: base_link 1 primitive,"),
+        "{t}"
+    );
+    let v = variant(
+        "meshes_gone",
+        from,
+        &format!(
+            "[robots]\nmesh_search_path = [\"{data}/no_such_dir\"]\n\n[robots.ur10e]\nurdf = \"{data}/ur10e_meshes.urdf\""
+        ),
+    );
+    let o = carina(&["scene", "check", v.to_str().unwrap()]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(
+        t.contains("robots.mesh_search_path[0]") && t.contains("no_such_dir"),
+        "{t}"
+    );
+}

@@ -27,7 +27,7 @@ fn root() -> PathBuf {
 
 /// A fake controller for the arm `kin` (its URDF's kinematics and joint speed limits).
 fn fake(kin: ArmModel, home: [f64; 6]) -> FakeController {
-    FakeController::start(FakeConfig::for_arm(Arc::new(kin), home)).unwrap()
+    FakeController::start(FakeConfig::for_arm(Arc::new(kin), home).unwrap()).unwrap()
 }
 
 fn q(v: &[f64]) -> String {
@@ -61,6 +61,7 @@ host = "127.0.0.1"
 rtde_port = {r10}
 dashboard_port = {d10}
 script_port = {s10}
+primary_port = {p10}
 base = {{ xyz_m = [-0.55, 0.0, 0.0], rpy_rad = [0.0, 0.0, 3.14159265358979] }}
 home_q_rad = [{h10}]
 
@@ -69,6 +70,7 @@ host = "127.0.0.1"
 rtde_port = {r5}
 dashboard_port = {d5}
 script_port = {s5}
+primary_port = {p5}
 base = {{ xyz_m = [0.45, 0.25, 0.0], rpy_rad = [0.0, 0.0, 3.14159265] }}
 home_q_rad = [{h5}]
 
@@ -119,9 +121,11 @@ ur5_urdf = "{u5}"
         r10 = ur10e.rtde_addr().port(),
         d10 = ur10e.dashboard_addr().port(),
         s10 = ur10e.script_addr().port(),
+        p10 = ur10e.primary_addr().port(),
         r5 = ur5.rtde_addr().port(),
         d5 = ur5.dashboard_addr().port(),
         s5 = ur5.script_addr().port(),
+        p5 = ur5.primary_addr().port(),
         h10 = q(&UR10E_HOME),
         h5 = q(&UR5_HOME),
         cap = dir.join("captures").display(),
@@ -277,10 +281,24 @@ fn one_cycle_on_the_ur_backend_with_a_person_at_the_terminal() {
             serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         j.to_pose(p).unwrap()
     };
-    let (dt, dr) = carina_core::pose::pose_distance(
-        &pose(&out.join("cycle_0_0.pose.json")),
-        &pose(&prep.join("model_1.pose.json")),
-    );
+    // The prepared capture was rendered on the sim's nominal UR5; the fake UR5 carries its own
+    // calibration, which the host read and used: the camera sits where the calibrated arm
+    // puts it, `prep · hand_eye⁻¹ · nominal(q)⁻¹ · calibrated(q) · hand_eye`.
+    let (xyz, rpy) = hand_eye();
+    let flange_from_camera = carina_core::pose::pose_from_xyz_rpy(xyz, rpy);
+    let u = root().join("urdf");
+    let nominal = ArmModel::ur5_from_urdf(u.join("ur5.urdf"), None).unwrap();
+    let table = carina_kinematics::DhTable::nominal(&nominal.dh())
+        .plus(&carina_ur::fake::FAKE_CALIBRATION_DELTAS);
+    let calibrated = nominal.with_dh_calibration(&table, [0; 6]).unwrap();
+    let nominal_from_calibrated =
+        nominal.fk_flange(&UR5_HOME).inverse() * calibrated.fk_flange(&UR5_HOME);
+    let expected = pose(&prep.join("model_1.pose.json"))
+        * flange_from_camera.inverse()
+        * nominal_from_calibrated
+        * flange_from_camera;
+    let (dt, dr) =
+        carina_core::pose::pose_distance(&pose(&out.join("cycle_0_0.pose.json")), &expected);
     assert!(
         dt < 1e-5 && dr < 1e-5,
         "measured camera pose off by {dt} m, {dr} rad"
@@ -374,4 +392,36 @@ fn the_ur_trial_refuses_without_a_procedure_or_with_the_auto_supervisor() {
     std::fs::write(&cfg, &example).unwrap();
     let e = run(&["--supervisor", "auto"]);
     assert!(e.contains("refused on the UR backend"), "{e}");
+}
+
+#[test]
+fn the_ur_trial_refuses_an_arm_whose_calibration_is_ignored() {
+    let c = cell(1);
+    // The fakes carry calibrations of their own; the host is told to use the nominal table.
+    let text = std::fs::read_to_string(&c.cfg).unwrap().replacen(
+        "[robots.ur10e]\n",
+        "[robots.ur10e]\ncalibration = \"nominal\"\n",
+        1,
+    );
+    std::fs::write(&c.cfg, text).unwrap();
+    let q0 = c.ur10e.q();
+    let o = Command::new(env!("CARGO_BIN_EXE_carina"))
+        .args(["trial", "--backend", "ur", "--config"])
+        .arg(&c.cfg)
+        .arg("--out")
+        .arg(c.dir.path().join("out"))
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{e}");
+    assert!(
+        e.contains("ur10e") && e.contains("actual_TCP_pose") && e.contains("nominal"),
+        "{e}"
+    );
+    // Refused before anything was sent: no program, no motion.
+    c.ur10e
+        .with_model(|m| assert!(m.loaded.is_none(), "a program was sent"));
+    assert_eq!(c.ur10e.q(), q0);
 }

@@ -1,9 +1,12 @@
 //! A UR arm model: the URDF chain, its closed-form IK, the mounted tool and the joint limits.
 
+use crate::calibration::{ArmCalibration, DhTable};
 use crate::chain::SerialChain;
 use crate::frames::ArmFrames;
 use crate::trajectory::CartesianLineSpec;
-use crate::ur_ik::{UrDh, UrIk, fit_to_limits, weighted_distance_sq};
+use crate::ur_ik::{
+    UrDh, UrIk, fit_to_limits, refine_on_chain, same_solution, solve_on_chain, weighted_distance_sq,
+};
 use crate::urdf_load::{load_chain, load_fixed_transform, read_robot};
 use crate::{KinematicsError, Result};
 use carina_core::{ForwardKinematics, JointLimits, Pose, Trajectory};
@@ -35,11 +38,23 @@ fn flange_from_tcp(tool: Option<ToolMount<'_>>) -> Result<Pose> {
     }
 }
 
+/// A calibration in use, and the description's own chain it replaced.
+#[derive(Debug, Clone, PartialEq)]
+struct Calibrated {
+    calibration: ArmCalibration,
+    nominal_chain: SerialChain,
+}
+
 /// A 6-joint UR arm with a tool: forward kinematics (URDF chain), closed-form IK, limits.
+///
+/// With a kinematics calibration ([`ArmModel::with_calibration`]) the chain is the calibrated
+/// one; the closed-form IK stays the nominal table's and each of its solutions is moved onto
+/// the calibrated chain ([`solve_on_chain`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmModel {
     chain: SerialChain,
     ik: UrIk,
+    calibration: Option<Box<Calibrated>>,
     flange_from_tcp: Pose,
     limits: JointLimits,
     ik_weights: [f64; 6],
@@ -129,7 +144,53 @@ impl ArmModel {
             limits,
             ik_weights: [1.0; 6],
             frames: None,
+            calibration: None,
         })
+    }
+
+    /// This arm with its own kinematics calibration ([`ArmCalibration::apply`] on the nominal
+    /// chain; a calibration already applied is replaced).
+    pub fn with_calibration(&self, calibration: ArmCalibration) -> Result<Self> {
+        let nominal = self.nominal_chain();
+        let chain = calibration.apply(&nominal)?;
+        Ok(Self {
+            chain,
+            calibration: Some(Box::new(Calibrated {
+                calibration,
+                nominal_chain: nominal,
+            })),
+            ..self.clone()
+        })
+    }
+
+    /// This arm calibrated with a controller's DH table (see [`ArmCalibration::from_dh`]).
+    pub fn with_dh_calibration(&self, table: &DhTable, checksum: [u32; 6]) -> Result<Self> {
+        self.with_calibration(ArmCalibration::from_dh(
+            table,
+            self.ik.base_from_dh0,
+            checksum,
+        )?)
+    }
+
+    /// The calibration in use (`None`: the nominal table).
+    pub fn calibration(&self) -> Option<&ArmCalibration> {
+        self.calibration.as_ref().map(|c| &c.calibration)
+    }
+
+    /// The same arm on the nominal table (no calibration).
+    pub fn nominal(&self) -> Self {
+        Self {
+            chain: self.nominal_chain(),
+            calibration: None,
+            ..self.clone()
+        }
+    }
+
+    /// The chain of the description itself, before any calibration.
+    fn nominal_chain(&self) -> SerialChain {
+        self.calibration
+            .as_ref()
+            .map_or_else(|| self.chain.clone(), |c| c.nominal_chain.clone())
     }
 
     /// `base_from_tcp` (the tool frame; the flange when there is no tool).
@@ -164,8 +225,27 @@ impl ArmModel {
     /// within its limits nearest to `current`; solutions with a joint outside its limits in
     /// every representation are dropped. `current` also resolves the wrist singularity (q6).
     pub fn ik_all_near_flange(&self, base_from_flange: &Pose, current: &[f64; 6]) -> Vec<[f64; 6]> {
-        self.ik
-            .solve(base_from_flange, current)
+        let closed_form = self.ik.solve(base_from_flange, current);
+        let solutions: Vec<[f64; 6]> = if self.calibration.is_none() {
+            closed_form
+        } else {
+            let mut refined: Vec<[f64; 6]> = Vec::with_capacity(closed_form.len());
+            for q in closed_form
+                .iter()
+                .filter_map(|s| solve_on_chain(&self.ik, &self.chain, base_from_flange, s))
+            {
+                if !refined.iter().any(|r| same_solution(r, &q)) {
+                    refined.push(q);
+                }
+            }
+            if refined.is_empty() {
+                // The calibrated pose lies just across a boundary of the nominal closed form
+                // (the shoulder cylinder, the elbow's reach): start from the current joints.
+                refined.extend(refine_on_chain(&self.chain, base_from_flange, current));
+            }
+            refined
+        };
+        solutions
             .iter()
             .filter_map(|s| fit_to_limits(s, current, &self.limits))
             .collect()

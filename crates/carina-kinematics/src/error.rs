@@ -62,6 +62,18 @@ pub enum KinematicsError {
         /// Which links were found, and which are missing.
         message: String,
     },
+    /// A link's collision mesh cannot be found or loaded (see [`crate::mesh`]).
+    #[error("{path}: link `{link}`: collision mesh `{file}`: {message}")]
+    Mesh {
+        /// The URDF file.
+        path: PathBuf,
+        /// The link.
+        link: String,
+        /// The mesh `filename` as the URDF writes it.
+        file: String,
+        /// Why (the paths tried, or what is wrong with the file).
+        message: String,
+    },
     /// The joints do not form a chain from the base link to the tip link.
     #[error("{path}: {element}: broken kinematic chain: {message}")]
     BrokenChain {
@@ -104,6 +116,14 @@ pub enum KinematicsError {
         /// The joint whose origin/axis does not fit.
         joint: String,
         /// What does not fit.
+        message: String,
+    },
+    /// A kinematics calibration cannot be read or does not fit the arm.
+    #[error("calibration {source_name}: {message}")]
+    Calibration {
+        /// Where the calibration came from (a file, or the controller).
+        source_name: String,
+        /// What is wrong.
         message: String,
     },
     /// A joint vector has the wrong number of entries.

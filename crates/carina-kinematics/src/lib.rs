@@ -22,9 +22,11 @@
 //! ```
 
 pub mod arm;
+pub mod calibration;
 pub mod chain;
 pub mod error;
 pub mod frames;
+pub mod mesh;
 pub mod shapes;
 pub mod trajectory;
 pub mod ur_ik;
@@ -32,9 +34,11 @@ pub mod urdf_load;
 mod xml_check;
 
 pub use arm::{ArmModel, ToolMount, q6};
+pub use calibration::{ArmCalibration, CalibrationSource, DhTable};
 pub use chain::{ChainElement, JointKind, JointLimit, SerialChain};
 pub use error::{KinematicsError, Result};
 pub use frames::{ArmFrames, FrameConvention};
+pub use mesh::{CollisionMeshes, MeshSearch, collision_meshes};
 pub use shapes::{
     LinkElement, LinkShape, ShapeSet, UrdfShape, link_elements, link_shapes, tool_visual_shapes,
 };

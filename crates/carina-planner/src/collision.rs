@@ -1,7 +1,9 @@
 //! Collision checks of a planned cut against the cell's own geometry, before it runs.
 //!
-//! The shapes are the URDF `<collision>` boxes, cylinders and spheres as parry3d shapes
-//! (parry is geometry, not the physics engine: the planner uses it on both backends). The
+//! The shapes are the URDF `<collision>` boxes, cylinders and spheres as parry3d shapes, and
+//! its meshes as their convex hulls, as the simulator collides them (loaded by
+//! [`carina_kinematics::mesh`]; parry is geometry, not the physics engine: the planner uses
+//! it on both backends). The
 //! tool's solids are posed from the tip; the obstacles (gripper jaws and carriage, …) are
 //! posed in the trachea frame. A cut is checked at every tip sample with the tool at the
 //! cutting orientation; the approach and leave slide along the electrode axis, so the tip is
@@ -11,6 +13,7 @@ use crate::tool::trachea_from_tool_rotation;
 use crate::{PlannedPath, PlannerError, Result};
 use carina_core::Pose;
 use carina_core::pose::pose_from_xyz_rpy;
+use carina_kinematics::mesh::{CollisionMeshes, MeshSearch, collision_meshes};
 use carina_kinematics::{chain_from_robot, read_robot};
 use nalgebra::{Isometry3, Translation3};
 use parry3d::math::{Pose as PPose, Rot3, Vec3};
@@ -56,11 +59,39 @@ pub(crate) fn to_parry(p: &Pose) -> PPose {
     )
 }
 
+/// Where the collision meshes of a URDF are found and which links may go without: the
+/// scene's mesh search path and an arm's `collision_free_links`, read as the simulator reads
+/// them (a listed link whose mesh cannot be loaded has no solids; the simulator warns).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeshLookup {
+    /// The `package://` search path.
+    pub search: MeshSearch,
+    /// Links that may go without collision geometry.
+    pub collision_free_links: Vec<String>,
+}
+
+impl MeshLookup {
+    /// The collision meshes of `robot`, read from `path`.
+    pub fn load(&self, robot: &urdf_rs::Robot, path: &Path) -> Result<CollisionMeshes> {
+        Ok(collision_meshes(
+            robot,
+            path,
+            &self.search,
+            &self.collision_free_links,
+        )?)
+    }
+}
+
 /// The collision solids of the URDF at `path`, posed in `root_link`'s frame, with the moving
-/// joints at `joints` (name → position; unnamed ones at 0). Meshes are an error: the cell's
-/// URDFs use primitives.
+/// joints at `joints` (name → position; unnamed ones at 0). Meshes are found relative to the
+/// URDF, or through `ROS_PACKAGE_PATH`; one that cannot be loaded is an error.
 pub fn urdf_solids(path: &Path, root_link: &str, joints: &[(&str, f64)]) -> Result<Vec<Solid>> {
     let robot = read_robot(path)?;
+    let lookup = MeshLookup {
+        search: MeshSearch::with_ros_package_path(Vec::new()),
+        collision_free_links: Vec::new(),
+    };
+    let meshes = lookup.load(&robot, path)?;
     let mut out = Vec::new();
     for link in &robot.links {
         if link.collision.is_empty() {
@@ -81,7 +112,7 @@ pub fn urdf_solids(path: &Path, root_link: &str, joints: &[(&str, f64)]) -> Resu
                 .collect();
             chain.fk(&q)
         };
-        for mut solid in link_solids(link, path)? {
+        for mut solid in link_solids(link, path, &meshes)? {
             solid.pose = root_from_link * solid.pose;
             out.push(solid);
         }
@@ -90,9 +121,16 @@ pub fn urdf_solids(path: &Path, root_link: &str, joints: &[(&str, f64)]) -> Resu
 }
 
 /// The `<collision>` solids of one URDF link, posed in the link's frame (`path` names the
-/// file in errors).
-pub(crate) fn link_solids(link: &urdf_rs::Link, path: &Path) -> Result<Vec<Solid>> {
+/// file in errors), its meshes from `meshes` (none for a link left collision-free there).
+pub(crate) fn link_solids(
+    link: &urdf_rs::Link,
+    path: &Path,
+    meshes: &CollisionMeshes,
+) -> Result<Vec<Solid>> {
     let mut out = Vec::new();
+    if meshes.is_collision_free(&link.name) {
+        return Ok(out);
+    }
     for (k, c) in link.collision.iter().enumerate() {
         let o = &c.origin;
         let link_from_geom = pose_from_xyz_rpy(*o.xyz, *o.rpy);
@@ -117,6 +155,10 @@ pub(crate) fn link_solids(link: &urdf_rs::Link, path: &Path) -> Result<Vec<Solid
             urdf_rs::Geometry::Sphere { radius } => {
                 (SharedShape::new(Ball::new(q(*radius))), Pose::identity())
             }
+            urdf_rs::Geometry::Mesh { filename, .. } => (
+                mesh_hull(meshes, link, k, filename, path)?,
+                Pose::identity(),
+            ),
             other => {
                 return Err(PlannerError::invalid(
                     "urdf_solids",
@@ -134,6 +176,41 @@ pub(crate) fn link_solids(link: &urdf_rs::Link, path: &Path) -> Result<Vec<Solid
         });
     }
     Ok(out)
+}
+
+/// The convex hull (query units) of the loaded mesh of `link`'s collision element `k`.
+fn mesh_hull(
+    meshes: &CollisionMeshes,
+    link: &urdf_rs::Link,
+    k: usize,
+    filename: &str,
+    path: &Path,
+) -> Result<SharedShape> {
+    let field = || format!("{}: {}[{k}] mesh `{filename}`", path.display(), link.name);
+    let Some(m) = meshes
+        .meshes
+        .iter()
+        .find(|m| m.link == link.name && m.index == k)
+    else {
+        return Err(PlannerError::invalid(
+            "urdf_solids",
+            field(),
+            "mesh not loaded",
+        ));
+    };
+    let points: Vec<Vec3> = m
+        .mesh
+        .vertices_m
+        .iter()
+        .map(|v| Vec3::new(q(v[0]), q(v[1]), q(v[2])))
+        .collect();
+    SharedShape::convex_hull(&points).ok_or_else(|| {
+        PlannerError::invalid(
+            "urdf_solids",
+            field(),
+            "the mesh's vertices span no volume (no convex hull)",
+        )
+    })
 }
 
 /// The cautery tool's solids posed from its tip: `tcp_from_solid` for the tool URDF at

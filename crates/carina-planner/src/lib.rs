@@ -66,7 +66,7 @@ pub use band::{
     check_clearance, cycle_schedule, pass_spacing_m, plan_band, plan_pass, surface_distance_m,
     tip_over,
 };
-pub use collision::{Collision, Solid, first_collision, tool_solids, urdf_solids};
+pub use collision::{Collision, MeshLookup, Solid, first_collision, tool_solids, urdf_solids};
 pub use cycle::{
     APPROACH_DISTANCE_M, APPROACH_SPEED_M_PER_S, CellModel, CycleTrajectories,
     TRANSIT_VELOCITY_SCALE, plan_cycle,

@@ -2,12 +2,12 @@
 //! along a joint trajectory, against the UR5 and its camera where they stand (the workflow
 //! never moves the camera arm during a cycle), before the motion runs.
 //!
-//! Link shapes are the URDF `<collision>` primitives ([`crate::urdf_solids`]), posed by the
+//! Link shapes are the URDF `<collision>` primitives and mesh hulls ([`crate::urdf_solids`]), posed by the
 //! arm's own chain; the check samples the trajectory so that no joint moves more than
 //! [`CHECK_STEP_RAD`] between checked samples, and asks for [`TRANSIT_CLEARANCE_M`] of
 //! separation, more than the arm sweeps between two checks at its reach.
 
-use crate::collision::{Solid, UNIT_M, link_solids, to_parry};
+use crate::collision::{MeshLookup, Solid, UNIT_M, link_solids, to_parry};
 use crate::{PlannerError, Result};
 use carina_core::{Pose, Trajectory};
 use carina_kinematics::{ArmModel, read_robot};
@@ -29,15 +29,22 @@ pub struct ArmSolids {
 }
 
 impl ArmSolids {
-    /// The solids of the links of `arm`'s chain from the arm URDF at `path`, and the tool's
-    /// solids posed from the tcp ([`crate::tool_solids`]).
-    pub fn load(path: &Path, arm: &ArmModel, tool_from_tcp: &[Solid]) -> Result<Self> {
+    /// The solids of the links of `arm`'s chain from the arm URDF at `path` (its meshes
+    /// found through `meshes`), and the tool's solids posed from the tcp
+    /// ([`crate::tool_solids`]).
+    pub fn load(
+        path: &Path,
+        arm: &ArmModel,
+        tool_from_tcp: &[Solid],
+        meshes: &MeshLookup,
+    ) -> Result<Self> {
         let robot = read_robot(path)?;
+        let loaded = meshes.load(&robot, path)?;
         let names = arm.chain().link_names();
         let mut links = Vec::new();
         for (index, name) in names.iter().enumerate() {
             if let Some(link) = robot.links.iter().find(|l| l.name == *name) {
-                let solids = link_solids(link, path)?;
+                let solids = link_solids(link, path, &loaded)?;
                 if !solids.is_empty() {
                     links.push((index, solids));
                 }
@@ -141,11 +148,12 @@ pub fn first_arm_collision(
 
 /// The solids of an arm standing still at joints `q`, with what its flange carries (the URDF
 /// at `mount_urdf`, root link `flange`), as `frame_from_solid` for `frame_from_base`; each name
-/// is prefixed by `label` (e.g. `ur5`).
+/// is prefixed by `label` (e.g. `ur5`). The arm's meshes are found through `meshes`.
 pub fn standing_arm_solids(
     label: &str,
     arm: &ArmModel,
     arm_urdf: &Path,
+    meshes: &MeshLookup,
     mount_urdf: Option<&Path>,
     q: &[f64; 6],
     frame_from_base: &Pose,
@@ -158,7 +166,7 @@ pub fn standing_arm_solids(
     for s in &mut mount {
         s.pose = tcp_from_flange * s.pose;
     }
-    let solids = ArmSolids::load(arm_urdf, arm, &mount)?;
+    let solids = ArmSolids::load(arm_urdf, arm, &mount, meshes)?;
     Ok(solids
         .posed_poses(arm, q)?
         .into_iter()

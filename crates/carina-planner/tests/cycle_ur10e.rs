@@ -182,6 +182,7 @@ fn standing_ur5(scene: &Scene) -> Vec<carina_planner::Solid> {
         "ur5",
         &ur5,
         &ur5_urdf,
+        &carina_planner::MeshLookup::default(),
         Some(&mount),
         &scene.robots.ur5.home_q_rad,
         &ur10e_from_ur5,
@@ -203,8 +204,13 @@ fn transits_clear_the_standing_camera_arm_or_go_around_it() {
     let (scene, arm, path) = cell_and_path();
     let root = repo_root();
     let tool = carina_planner::tool_solids(&root.join("urdf/cautery_tool.urdf")).unwrap();
-    let solids =
-        carina_planner::ArmSolids::load(&root.join("urdf/ur10e.urdf"), &arm, &tool).unwrap();
+    let solids = carina_planner::ArmSolids::load(
+        &root.join("urdf/ur10e.urdf"),
+        &arm,
+        &tool,
+        &carina_planner::MeshLookup::default(),
+    )
+    .unwrap();
     let mut standing = standing_ur5(&scene);
     let pitch = scene.planner.pitch_rad;
     let cell = |standing: &[carina_planner::Solid]| {

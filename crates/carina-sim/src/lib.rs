@@ -14,6 +14,7 @@ pub mod convert;
 pub mod error;
 pub mod hal;
 pub mod robot;
+pub mod robot_mesh;
 
 pub use backend::{BackendOptions, GuardedArm, SimBackend};
 pub use camera::SimCamera;

@@ -8,11 +8,14 @@
 //! tool centre point is computed by forward kinematics of the URDF chain, not read from a
 //! body. Moving joints are driven by acceleration-based joint
 //! motors on `JointAxis::AngX` (revolute) / `LinX` (prismatic) — the loader maps each URDF axis
-//! to the joint's local x — with the URDF effort as the motor's force cap.
+//! to the joint's local x — with the URDF effort as the motor's force cap. Collision meshes
+//! are not left to the loader: see [`crate::robot_mesh`].
 
 use crate::convert::pose_to_rapier;
+use crate::robot_mesh::{attach_meshes, loader_copy};
 use crate::{Result, SimError};
 use carina_core::Pose;
+use carina_kinematics::CollisionMeshes;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use std::path::Path;
@@ -170,6 +173,9 @@ pub struct RobotSpec<'a> {
     pub max_effort: &'a [f64],
     /// Servo gains.
     pub gains: ServoGains,
+    /// The robot's loaded collision meshes (link names as in `robot`) and its collision-free
+    /// links ([`crate::robot_mesh::load_meshes`]).
+    pub meshes: &'a CollisionMeshes,
 }
 
 impl PhysRobot {
@@ -194,11 +200,10 @@ impl PhysRobot {
             ..UrdfLoaderOptions::default()
         };
         let anchored = anchor_empty_roots(spec.robot);
-        let urdf = UrdfRobot::from_robot(
-            anchored.as_ref().unwrap_or(spec.robot),
-            options,
-            Path::new("."),
-        );
+        let for_loader = loader_copy(anchored.as_ref().unwrap_or(spec.robot), spec.meshes);
+        let blueprint = options.collider_blueprint.clone();
+        let mut urdf = UrdfRobot::from_robot(&for_loader, options, Path::new("."));
+        attach_meshes(&mut urdf, spec.robot, spec.meshes, &blueprint)?;
         // Names of the link of every collider, before insertion consumes the robot.
         let link_names: Vec<String> = urdf
             .links

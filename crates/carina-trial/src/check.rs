@@ -3,13 +3,16 @@
 //! a trial at load time — the scene itself (syntax, fields, ranges), every URDF the simulated
 //! cell reads (parsed within the URDF bounds of `carina-kinematics`), the arm chains and tool
 //! transforms built from them (UR DH structure, six limited joints), the home joints against
-//! the URDF limits, the gripper's stage joint and the box between its jaws, the electrode the
+//! the URDF limits, the arms' collision meshes (found and loaded as the cell loads them; the
+//! summary counts each link's primitives and meshes), the gripper's stage joint and the box
+//! between its jaws, the electrode the
 //! tool check fits, and the perception model file (its structure, interface and metadata, as
 //! checked before ONNX Runtime sees it).
 
 use crate::model_path;
 use carina_core::scene::ToolCheckMode;
 use carina_core::scene::{ArmConfig, Scene};
+use carina_kinematics::mesh::{CollisionMeshes, collision_counts, collision_meshes};
 use carina_kinematics::{ArmFrames, ArmModel, read_robot};
 use carina_perception::onnx::check_model_file;
 use carina_sim::cell::{CAUTERY_URDF, GRIPPER_JOINT, GRIPPER_URDF};
@@ -39,6 +42,14 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
     ];
     let mut robots = Vec::new();
     let mut arm_frames: Vec<String> = Vec::new();
+    let mut arm_collisions: Vec<String> = Vec::new();
+    let search = match carina_sim::robot_mesh::scene_mesh_search(&scene) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            problems.push(e.to_string());
+            None
+        }
+    };
     for (field, file) in urdfs {
         if !file.is_file() {
             problems.push(at(field, format!("file {} does not exist", file.display())));
@@ -103,6 +114,23 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
                 continue;
             }
             arm_frames.push(format!("{field}: {frames}"));
+            for (i, name) in cfg.collision_free_links.iter().enumerate() {
+                if !arm_r.links.iter().any(|l| &l.name == name) {
+                    problems.push(at(
+                        &format!("{field}.collision_free_links[{i}]"),
+                        format!("{}: no link named `{name}`", arm_path.display()),
+                    ));
+                }
+            }
+            if let Some(search) = &search {
+                match collision_meshes(arm_r, arm_path, search, &cfg.collision_free_links) {
+                    Ok(m) => arm_collisions.push(format!(
+                        "{field}: {}",
+                        collision_summary(collision_counts(arm_r), &m, arm_path)
+                    )),
+                    Err(e) => problems.push(at(&format!("{field}.urdf"), e.to_string())),
+                }
+            }
             check_arm(
                 field,
                 cfg,
@@ -159,10 +187,51 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
             out.push_str("\n  frames of ");
             out.push_str(f);
         }
+        for c in &arm_collisions {
+            out.push_str("\n  collision of ");
+            out.push_str(c);
+        }
+        // The sim's arms are their URDFs; a real arm's own calibration is the UR backend's
+        // (`carina hw check`).
+        out.push_str(
+            "\n  kinematics calibration: nominal (the URDFs' tables; the sim has no other)",
+        );
         Ok(out)
     } else {
         Err(problems)
     }
+}
+
+/// Each link's collision elements, `shoulder_link 1 mesh, upper_arm_link 3 primitives, …`,
+/// and the links left collision-free (with the warning the trial prints).
+fn collision_summary(
+    counts: Vec<(String, usize, usize)>,
+    meshes: &CollisionMeshes,
+    path: &Path,
+) -> String {
+    let plural =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let mut parts = Vec::new();
+    for (link, primitives, mesh_count) in counts {
+        let mut kinds = Vec::new();
+        if primitives > 0 {
+            kinds.push(plural(primitives, "primitive", "primitives"));
+        }
+        if mesh_count > 0 {
+            kinds.push(plural(mesh_count, "mesh", "meshes"));
+        }
+        parts.push(format!("{link} {}", kinds.join(" + ")));
+    }
+    let mut out = if parts.is_empty() {
+        "no collision geometry".to_string()
+    } else {
+        parts.join(", ")
+    };
+    for c in &meshes.collision_free {
+        out.push_str("; ");
+        out.push_str(&c.warning(path));
+    }
+    out
 }
 
 /// The arm's kinematics (UR chain + tool transform) and its home joints against the limits.

@@ -22,6 +22,10 @@ use std::sync::Arc;
 /// Largest joint distance from home at which the trial starts (rad).
 const HOME_TOLERANCE_RAD: f64 = 0.01;
 
+/// How long the primary interface may take to send the kinematics calibration (it streams at
+/// 10 Hz; a loaded network or controller may be slow to accept the connection).
+const CALIBRATION_READ_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(3);
+
 /// The hardware run's `summary.json`.
 #[derive(Debug, Serialize)]
 struct UrSummary {
@@ -69,7 +73,15 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         .unwrap_or_else(|| PathBuf::from("sim_results").join("trial_ur"));
     create_out(&out)?;
     let (perception, model_path) = crate::load_perception(model_file)?;
-    let mut arm = ArmModel::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))?;
+    eprintln!(
+        "[1/3] reading the arms' kinematics calibrations, connecting to the UR10e and the UR5 ..."
+    );
+    let mut arm = carina_ur::calibration::calibrated_model(
+        "ur10e",
+        &cfg.robots.ur10e,
+        &ArmModel::ur10e_from_urdf(&proc.ur10e_urdf, Some(&proc.tool_urdf))?,
+        CALIBRATION_READ_TIMEOUT,
+    )?;
     // Plan within the cell's joint-speed cap, so the host guards accept every motion.
     let capped =
         carina_hal::guard::capped(arm.limits().clone(), cfg.safety.max_joint_speed_rad_per_s);
@@ -84,10 +96,17 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
             ))
         })?;
     arm.set_velocity_limits(v)?;
-    let ur5 = ArmModel::ur5_from_urdf(&proc.ur5_urdf, None)?;
+    let ur5 = carina_ur::calibration::calibrated_model(
+        "ur5",
+        &cfg.robots.ur5,
+        &ArmModel::ur5_from_urdf(&proc.ur5_urdf, None)?,
+        CALIBRATION_READ_TIMEOUT,
+    )?;
+    for (name, model) in [("ur10e", &arm), ("ur5", &ur5)] {
+        eprintln!("  {name}: {}", carina_ur::calibration::describe(model));
+    }
     let ur5_model = ur5.clone();
 
-    eprintln!("[1/3] connecting to the UR10e and the UR5 ...");
     let cell = UrCell::connect(&cfg, Arc::new(arm.clone()), Arc::new(ur5))?;
     let home = cfg.robots.ur10e.home_q_rad;
     let q = cell.ur10e.joint_state()?.positions_rad;

@@ -44,7 +44,6 @@ fn main() -> anyhow::Result<()> {
     )?;
     let h = std::f64::consts::FRAC_PI_2;
     let home = [0.0, -h, h, -h, -h, 0.0];
-    let tcp = carina_core::UrPose::from_isometry(&kin.fk(&home));
     if let Some(p) = &program_out {
         let params = ProgramParams {
             watchdog: Duration::from_millis(watchdog_ms),
@@ -60,8 +59,11 @@ fn main() -> anyhow::Result<()> {
         rtde_port: 30004,
         dashboard_port: 29999,
         script_port: 30002,
-        ..FakeConfig::for_arm(Arc::new(kin), home)
+        primary_port: 30001,
+        ..FakeConfig::for_arm(Arc::new(kin), home)?
     })?;
+    // The controller's own pose of its joints (its calibration, the tool's offset).
+    let tcp = fake.with_model(|m| m.tcp_pose());
     let fmt = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.9}"))

@@ -4,7 +4,7 @@
 use crate::camera::CaptureCamera;
 use crate::config::{CellConfig, ControllerConfig, GripperConfig};
 use crate::digital_out::{DigitalOutputGripper, ManualGripper, UrCautery};
-use crate::robot::{LinkConfig, RobotReport, UrRobot, inspect};
+use crate::robot::{KinematicsReport, LinkConfig, RobotReport, UrRobot, inspect};
 use crate::{Result, UrError};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
 use carina_hal::guard::{self, CutSpeedLimit, GuardLimits, WorkspaceBox, capped};
@@ -90,6 +90,9 @@ pub fn guard_arm(
     guard::guard_arm(robot, SharedFk(fk), limits)
 }
 
+/// How long the read-only state sample of the connect-time calibration check may take.
+const AGREEMENT_READ_TIMEOUT: Duration = Duration::from_secs(3);
+
 /// The connected, guarded cell.
 pub struct UrCell {
     /// The UR10e (cautery arm), guarded.
@@ -109,6 +112,10 @@ impl UrCell {
     /// models (loaded from the URDFs of `[procedure]`): their forward kinematics (`base_from_tcp`
     /// — the UR10e's with the tool, the UR5's without one, since the hand-eye pose is taken from
     /// the flange) and their joint limits, which the robots report and the guards enforce.
+    /// They should carry the arms' calibrations ([`crate::calibration::calibrated_model`]):
+    /// before any program is sent, each robot's `actual_TCP_pose` is compared with its model's
+    /// FK of `actual_q`, and a disagreement beyond
+    /// [`crate::calibration::MAX_TCP_DISAGREEMENT_M`] refuses the cell.
     pub fn connect(
         cfg: &CellConfig,
         ur10e_model: Arc<ArmModel>,
@@ -116,6 +123,12 @@ impl UrCell {
     ) -> Result<Self> {
         let r10 = &cfg.robots.ur10e;
         let r5 = &cfg.robots.ur5;
+        // Before any program is sent: the host's FK must land where each controller says its
+        // tool is.
+        for (name, r, model) in [("ur10e", r10, &ur10e_model), ("ur5", r5, &ur5_model)] {
+            let state = inspect(r.rtde_addr(), r.dashboard_addr(), AGREEMENT_READ_TIMEOUT)?.state;
+            crate::calibration::check_agreement(name, model, &state)?;
+        }
         let ur10e = Arc::new(UrRobot::connect(link_config(
             "ur10e",
             r10,
@@ -175,17 +188,55 @@ impl UrCell {
     }
 }
 
-/// `hw check`: versions, modes and joint states of both robots, without moving anything.
+/// `hw check`: versions, modes and joint states of both robots, without moving anything; with
+/// the arms' URDFs named (`[procedure]`), also their frames and calibration
+/// ([`crate::calibration::calibrated_model`]), and a robot whose `actual_TCP_pose` the host's
+/// FK misses by more than [`crate::calibration::MAX_TCP_DISAGREEMENT_M`] is an error.
 pub fn check(cfg: &CellConfig, timeout: Duration) -> Vec<(String, Result<RobotReport>)> {
     [("ur10e", &cfg.robots.ur10e), ("ur5", &cfg.robots.ur5)]
         .into_iter()
         .map(|(n, r)| {
-            (
-                n.to_string(),
-                inspect(r.rtde_addr(), r.dashboard_addr(), timeout),
-            )
+            let report = inspect(r.rtde_addr(), r.dashboard_addr(), timeout).and_then(|mut rep| {
+                if let Some(p) = &cfg.procedure {
+                    let urdf = if n == "ur10e" {
+                        &p.ur10e_urdf
+                    } else {
+                        &p.ur5_urdf
+                    };
+                    rep.kinematics = Some(check_kinematics(n, r, urdf, &rep.state, timeout)?);
+                }
+                Ok(rep)
+            });
+            (n.to_string(), report)
         })
         .collect()
+}
+
+/// The arm's frames and calibration, and the host FK's agreement with the controller.
+fn check_kinematics(
+    name: &str,
+    r: &ControllerConfig,
+    urdf: &std::path::Path,
+    state: &crate::robot::RobotState,
+    timeout: Duration,
+) -> Result<KinematicsReport> {
+    let nominal = if name == "ur5" {
+        ArmModel::ur5_from_urdf(urdf, None)
+    } else {
+        ArmModel::ur10e_from_urdf(urdf, None)
+    }
+    .map_err(|e| UrError::Refused(format!("{name}: {e}")))?;
+    let model = crate::calibration::calibrated_model(name, r, &nominal, timeout)?;
+    let (disagreement_m, disagreement_rad) =
+        crate::calibration::check_agreement(name, &model, state)?;
+    Ok(KinematicsReport {
+        frames: model
+            .frames()
+            .map_or_else(|| "-".to_string(), |f| f.to_string()),
+        calibration: crate::calibration::describe(&model),
+        disagreement_m,
+        disagreement_rad,
+    })
 }
 
 /// Formats one `hw check` report.
@@ -212,7 +263,17 @@ pub fn format_report(name: &str, r: &RobotReport) -> String {
         p[4],
         p[5],
         s.digital_outputs
-    )
+    ) + &match &r.kinematics {
+        Some(k) => format!(
+            "\n  frames: {}\n  calibration: {}\n  host FK vs actual_TCP_pose: {:.4} mm, {:.4} mrad (at most {:.1} mm)",
+            k.frames,
+            k.calibration,
+            k.disagreement_m * 1e3,
+            k.disagreement_rad * 1e3,
+            crate::calibration::MAX_TCP_DISAGREEMENT_M * 1e3
+        ),
+        None => "\n  kinematics: not checked (the cell file's [procedure] names no URDFs)".into(),
+    }
 }
 
 #[cfg(test)]

@@ -5,6 +5,9 @@
 //! * [`script`]: Carina's URScript control program and its register protocol (servo/move
 //!   commands in input registers, acknowledgements in output registers, a heartbeat watchdog).
 //! * [`dashboard`]: the dashboard client (29999).
+//! * [`primary`]: the primary client interface (30001), read for the arm's kinematics
+//!   calibration; [`calibration`]: which calibration the host uses and the connect-time check
+//!   that its FK agrees with the controller's `actual_TCP_pose`.
 //! * [`robot`]: one connected controller ([`robot::UrRobot`], an [`carina_hal::Arm`]), with
 //!   host-side fault detection; [`robot::inspect`] reads without moving.
 //! * [`digital_out`]: controller digital outputs and the devices on them: the cautery and the
@@ -42,6 +45,7 @@
 //! The pose file is written last; a capture counts as complete once it exists. Depth is the
 //! cloud's `z`. Stems are taken in lexicographic order; a capture is returned once.
 
+pub mod calibration;
 pub mod camera;
 pub mod cell;
 pub mod config;
@@ -50,6 +54,7 @@ pub mod digital_out;
 pub mod error;
 #[cfg(feature = "fake")]
 pub mod fake;
+pub mod primary;
 pub mod robot;
 pub mod rtde;
 pub mod script;

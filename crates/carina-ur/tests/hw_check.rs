@@ -14,12 +14,17 @@ use std::time::Duration;
 fn hw_check_reports_both_robots_without_moving_them() {
     let (a, b) = (fake(), fake());
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cell.example.toml");
-    let mut cfg = CellConfig::parse(&std::fs::read_to_string(&p).unwrap(), &p).unwrap();
+    let mut cfg = CellConfig::load(&p).unwrap();
+    // Both fakes are UR10e controllers: the UR5 entry names the UR10e description.
+    if let Some(proc) = &mut cfg.procedure {
+        proc.ur5_urdf = proc.ur10e_urdf.clone();
+    }
     for (r, f) in [(&mut cfg.robots.ur10e, &a), (&mut cfg.robots.ur5, &b)] {
         r.host = f.rtde_addr().ip();
         r.rtde_port = f.rtde_addr().port();
         r.dashboard_port = f.dashboard_addr().port();
         r.script_port = f.script_addr().port();
+        r.primary_port = f.primary_addr().port();
     }
     let q_before = (a.q(), b.q());
     let reports = check(&cfg, Duration::from_secs(2));

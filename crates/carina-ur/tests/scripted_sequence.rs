@@ -70,8 +70,14 @@ fn scripted_sequence(
     })
 }
 
+/// The host's model of the fake UR10e: its URDF with the fake's own calibration, as
+/// `carina_ur::calibration::calibrated_model` reads it from the primary interface
+/// (tests/calibration.rs checks that reading).
 fn kin() -> Arc<carina_kinematics::ArmModel> {
-    ur10e_kinematics()
+    let nominal = ur10e_kinematics();
+    let table = carina_kinematics::DhTable::nominal(&nominal.dh())
+        .plus(&carina_ur::fake::FAKE_CALIBRATION_DELTAS);
+    Arc::new(nominal.with_dh_calibration(&table, [0; 6]).unwrap())
 }
 
 /// Reach 4 cm down from home, cut 4 mm along +x at 2 mm/s, return home.

@@ -37,12 +37,27 @@ pub struct RobotsConfig {
     pub ur10e: ArmConfig,
     /// The UR5 carrying the camera.
     pub ur5: ArmConfig,
+    /// Directories searched for `package://pkg/…` mesh references of the URDFs (relative to
+    /// the scene file), before those of `ROS_PACKAGE_PATH`: a directory holding `pkg/`, or the
+    /// package directory `pkg` itself (see `carina_kinematics::mesh`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mesh_search_path: Vec<PathBuf>,
 }
 
 impl RobotsConfig {
     pub(crate) fn validate(&self, ctx: &str) -> Result<()> {
         self.ur10e.validate(ctx, "robots.ur10e")?;
-        self.ur5.validate(ctx, "robots.ur5")
+        self.ur5.validate(ctx, "robots.ur5")?;
+        for (i, d) in self.mesh_search_path.iter().enumerate() {
+            if d.as_os_str().is_empty() {
+                return Err(CoreError::invalid(
+                    ctx,
+                    format!("robots.mesh_search_path[{i}]"),
+                    "must name a directory",
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -56,6 +71,11 @@ pub struct ArmConfig {
     pub base: PoseConfig,
     /// Home joint configuration (rad).
     pub home_q_rad: [f64; 6],
+    /// Links of the arm's URDF that may go without collision geometry: when one of their
+    /// collision meshes cannot be loaded the link gets none, and the run warns; the mesh of an
+    /// unlisted link that cannot be loaded is an error.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub collision_free_links: Vec<String>,
 }
 
 impl ArmConfig {
@@ -65,6 +85,13 @@ impl ArmConfig {
                 ctx,
                 format!("{field}.urdf"),
                 "must name a URDF file",
+            ));
+        }
+        if let Some(i) = self.collision_free_links.iter().position(|l| l.is_empty()) {
+            return Err(CoreError::invalid(
+                ctx,
+                format!("{field}.collision_free_links[{i}]"),
+                "must name a link",
             ));
         }
         self.base.validate(ctx, &format!("{field}.base"))?;

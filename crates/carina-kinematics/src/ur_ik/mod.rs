@@ -5,9 +5,11 @@
 //! offsets read from the URDF joint origins) and [`select`] wraps, filters by joint limits and
 //! picks the branch nearest the current joints.
 
+pub mod refine;
 pub mod select;
 pub mod solve;
 
+pub use refine::{refine_on_chain, solve_on_chain};
 pub use select::{fit_to_limits, nearest_in_limits, weighted_distance_sq};
 pub use solve::{same_solution, solve_dh, unreachable_reason, wrap_to_pi};
 

@@ -8,10 +8,12 @@ use super::world::{
 };
 use super::{ArmId, Owner, SimArmState, SimCell, SimOptions};
 use crate::robot::{PhysRobot, RobotSpec, TOOL_PREFIX, merge_tool, read_urdf};
+use crate::robot_mesh::{load_meshes, scene_mesh_search};
 use crate::{Result, SimError};
 use carina_core::scene::Scene;
 use carina_core::{Pose, pose::pose_from_xyz_rpy};
 use carina_kinematics::ArmModel;
+use carina_kinematics::mesh::{CollisionMeshes, MeshSearch};
 use carina_tissue::TissueModel;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -30,15 +32,37 @@ pub const CAUTERY_URDF: &str = "../urdf/cautery_tool.urdf";
 /// `grip_point` in the gripper's base frame at stage position 0 (from `gripper.urdf`).
 pub const GRIP_POINT_IN_GRIPPER_BASE: [f64; 3] = [-0.03, 0.0, -0.005];
 
-/// A loaded arm before insertion: URDF robot (arm + tool merged), kinematics, base.
+/// A loaded arm before insertion: URDF robot (arm + tool merged), kinematics, base, and the
+/// collision meshes of both (tool links prefixed).
 struct ArmParts {
     robot: urdf_rs::Robot,
     kin: ArmModel,
+    meshes: CollisionMeshes,
 }
 
-fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts> {
+fn arm_parts(
+    scene: &Scene,
+    field: &str,
+    arm_urdf: &Path,
+    tool_urdf: &Path,
+    ur10e: bool,
+    search: &MeshSearch,
+    collision_free_links: &[String],
+) -> Result<ArmParts> {
     let arm = read_urdf(arm_urdf)?;
     let tool = read_urdf(tool_urdf)?;
+    for (i, name) in collision_free_links.iter().enumerate() {
+        if !arm.links.iter().any(|l| &l.name == name) {
+            return Err(SimError::Scene {
+                path: scene.source.clone(),
+                field: format!("{field}.collision_free_links[{i}]"),
+                message: format!("{}: no link named `{name}`", arm_urdf.display()),
+            });
+        }
+    }
+    let mut meshes = load_meshes(&arm, arm_urdf, search, collision_free_links, "")?;
+    let tool_meshes = load_meshes(&tool, tool_urdf, search, &[], TOOL_PREFIX)?;
+    meshes.meshes.extend(tool_meshes.meshes);
     let kin = if ur10e {
         ArmModel::ur10e_from_urdf(arm_urdf, Some(tool_urdf))?
     } else {
@@ -52,7 +76,7 @@ fn arm_parts(arm_urdf: &Path, tool_urdf: &Path, ur10e: bool) -> Result<ArmParts>
         tool_urdf,
         "flange",
     )?;
-    Ok(ArmParts { robot, kin })
+    Ok(ArmParts { robot, kin, meshes })
 }
 
 /// Where the gripper stands: its grip point on the tumor's +x flank, half-way up the tumor,
@@ -102,12 +126,27 @@ impl SimCell {
         let tool_urdf = scene.resolve(Path::new(CAUTERY_URDF));
         let mount_urdf = scene.resolve(&scene.camera.mount_urdf);
         let tool_shapes = carina_kinematics::tool_visual_shapes(&tool_urdf)?;
+        let search = scene_mesh_search(scene)?;
+        let mut load_warnings = Vec::new();
         let mut arms = Vec::new();
         for (id, cfg, urdf, tool) in [
             (ArmId::Ur10e, &scene.robots.ur10e, &ur10e_urdf, &tool_urdf),
             (ArmId::Ur5, &scene.robots.ur5, &ur5_urdf, &mount_urdf),
         ] {
-            let parts = arm_parts(urdf, tool, id == ArmId::Ur10e)?;
+            let parts = arm_parts(
+                scene,
+                &format!("robots.{}", id.name()),
+                urdf,
+                tool,
+                id == ArmId::Ur10e,
+                &search,
+                &cfg.collision_free_links,
+            )?;
+            for c in &parts.meshes.collision_free {
+                let w = c.warning(urdf);
+                eprintln!("{w}");
+                load_warnings.push(w);
+            }
             let limits = parts.kin.limits().clone();
             if let Some((i, name)) = limits.position_violation(&cfg.home_q_rad) {
                 return Err(SimError::Scene {
@@ -127,6 +166,7 @@ impl SimCell {
                     q0: &cfg.home_q_rad,
                     max_effort: &limits.max_effort_nm,
                     gains: options.gains,
+                    meshes: &parts.meshes,
                 },
             )?;
             register_robot(
@@ -183,6 +223,7 @@ impl SimCell {
             super::jaws::jaw_hold_in_gripper_base(&gripper_robot, &gripper_urdf, "gripper_base")?;
         let gripper_effort = stage.limit.effort.max(1.0);
         let world_from_gripper_base = default_gripper_base(scene);
+        let gripper_meshes = load_meshes(&gripper_robot, &gripper_urdf, &search, &[], "")?;
         let gripper = PhysRobot::insert(
             &mut world,
             &RobotSpec {
@@ -193,6 +234,7 @@ impl SimCell {
                 q0: &[0.0],
                 max_effort: &[gripper_effort],
                 gains: options.gains,
+                meshes: &gripper_meshes,
             },
         )?;
         register_robot(
@@ -246,6 +288,7 @@ impl SimCell {
             tip_track: None,
             samples: None,
             lateral_load_n: 0.0,
+            load_warnings,
         };
         cell.read_initial_state()?;
         cell.last_tip_world = Some(cell.tip_world().translation.vector.into());

@@ -197,9 +197,18 @@ pub struct SimCell {
     /// Configuration samples for a recording ([`SimCell::record_samples`]).
     samples: Option<samples::SampleTrack>,
     lateral_load_n: f64,
+    /// Warnings of the build (links left collision-free), as printed on stderr.
+    load_warnings: Vec<String>,
 }
 
 impl SimCell {
+    /// The warnings printed on stderr while the cell was built: each link of an arm's URDF
+    /// left collision-free because its mesh could not be loaded and the scene lists it in
+    /// `collision_free_links` (naming the URDF, the link and the mesh file).
+    pub fn load_warnings(&self) -> &[String] {
+        &self.load_warnings
+    }
+
     /// Physics step (s).
     pub fn dt_s(&self) -> f64 {
         self.dt_s

@@ -239,10 +239,17 @@ fn run_scene_inner(
 
     // The UR10e's transits are checked against the UR5 and its camera, which stand at their
     // home joints through the procedure (in the UR10e's base frame as the workflow believes).
+    // The arms' meshes as the cell found them (search path, collision-free links).
+    let search = carina_sim::robot_mesh::scene_mesh_search(&scene)?;
+    let lookup = |cfg: &carina_core::scene::ArmConfig| carina_planner::MeshLookup {
+        search: search.clone(),
+        collision_free_links: cfg.collision_free_links.clone(),
+    };
     let arm_solids = carina_planner::ArmSolids::load(
         &scene.resolve(&scene.robots.ur10e.urdf),
         &arm,
         &tool_solids,
+        &lookup(&scene.robots.ur10e),
     )?;
     let ur5_urdf = scene.resolve(&scene.robots.ur5.urdf);
     let mount_urdf = scene.resolve(&scene.camera.mount_urdf);
@@ -250,6 +257,7 @@ fn run_scene_inner(
         "ur5",
         &carina_kinematics::ArmModel::ur5_from_urdf(&ur5_urdf, Some(&mount_urdf))?,
         &ur5_urdf,
+        &lookup(&scene.robots.ur5),
         Some(&mount_urdf),
         &scene.robots.ur5.home_q_rad,
         &(calib.world_from_ur10e_base.inverse() * calib.world_from_ur5_base),

@@ -8,7 +8,7 @@
 //!
 //! | table | what |
 //! |---|---|
-//! | `[robots.ur10e]`, `[robots.ur5]` | controller address and ports, `base` (`world_from_base`), `home_q_rad` ([`ControllerConfig`]) |
+//! | `[robots.ur10e]`, `[robots.ur5]` | controller address and ports, `base` (`world_from_base`), `home_q_rad`, `calibration` (`"controller"`, `"nominal"` or `{ file = "…yaml" }`, [`CalibrationChoice`]) ([`ControllerConfig`]) |
 //! | `[safety]` | watchdog, state timeout, joint/tool/cut speed caps, workspace box ([`SafetyConfig`]) |
 //! | `[cautery]` | the scene's [`CauteryConfig`]; `power_w` must be the power set on the generator's panel (> 0), `speed_m_per_s` at most `safety.max_cut_speed_m_per_s` |
 //! | `[outputs]` | the controller digital outputs the host drives: `cautery = { kind = "standard", index = 0 }` keys the generator ([`OutputsConfig`]) |
@@ -48,6 +48,12 @@ pub struct ControllerConfig {
     /// Script port (secondary 30002 or real-time 30003).
     #[serde(default = "default_script")]
     pub script_port: u16,
+    /// Primary-interface port (30001): the controller's kinematics calibration is read there.
+    #[serde(default = "default_primary")]
+    pub primary_port: u16,
+    /// Which kinematics calibration the host uses for this arm (default: the controller's).
+    #[serde(default)]
+    pub calibration: CalibrationChoice,
     /// `world_from_base`.
     pub base: PoseConfig,
     /// Home joint configuration (rad).
@@ -63,6 +69,25 @@ fn default_dashboard() -> u16 {
 fn default_script() -> u16 {
     30002
 }
+fn default_primary() -> u16 {
+    30001
+}
+
+/// Where the host's kinematics calibration of an arm comes from (`calibration = …` in
+/// `[robots.ur10e]` / `[robots.ur5]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum CalibrationChoice {
+    /// `"controller"`: read from the controller's primary interface at connect time.
+    #[default]
+    Controller,
+    /// `{ file = "ur10e_calibration.yaml" }`: a calibration YAML in the format of UR's ROS
+    /// description (`kinematics_parameters_file`); relative to the cell file.
+    File(PathBuf),
+    /// `"nominal"`: the URDF's nominal table. The connect-time check still compares host FK
+    /// with the controller's pose, so a calibrated arm is refused.
+    Nominal,
+}
 
 impl ControllerConfig {
     /// RTDE endpoint.
@@ -76,6 +101,10 @@ impl ControllerConfig {
     /// Script endpoint.
     pub fn script_addr(&self) -> SocketAddr {
         SocketAddr::new(self.host, self.script_port)
+    }
+    /// Primary-interface endpoint.
+    pub fn primary_addr(&self) -> SocketAddr {
+        SocketAddr::new(self.host, self.primary_port)
     }
 }
 
@@ -225,8 +254,8 @@ pub struct CellConfig {
     /// The supervisor, as in a scene; the policy must be `interactive`.
     #[serde(default = "interactive_supervisor")]
     pub supervisor: SupervisorConfig,
-    /// The procedure's cell facts (required by `carina trial --backend ur`, not by
-    /// `carina hw check`).
+    /// The procedure's cell facts (required by `carina trial --backend ur`; `carina hw check`
+    /// uses the URDFs to check the arms' calibration when they are given).
     #[serde(default)]
     pub procedure: Option<ProcedureSetup>,
 }
@@ -249,6 +278,11 @@ impl CellConfig {
                 }
             };
             resolve(&mut cfg.camera.dir);
+            for r in [&mut cfg.robots.ur10e, &mut cfg.robots.ur5] {
+                if let CalibrationChoice::File(p) = &mut r.calibration {
+                    resolve(p);
+                }
+            }
             if let Some(proc) = &mut cfg.procedure {
                 resolve(&mut proc.ur10e_urdf);
                 resolve(&mut proc.tool_urdf);

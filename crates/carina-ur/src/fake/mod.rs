@@ -1,7 +1,9 @@
 //! A fake UR controller for tests and examples (feature `fake`), on loopback only: RTDE
-//! (30004), the dashboard (29999) and the script port (30002), backed by a kinematic model of
-//! the controller ([`model::ControllerModel`]) that runs Carina's control-program protocol.
-//! Programs that do not carry Carina's header are refused.
+//! (30004), the dashboard (29999), the script port (30002) and the primary interface (30001,
+//! its kinematics calibration), backed by a kinematic model of the controller
+//! ([`model::ControllerModel`]) that runs Carina's control-program protocol. Programs that do
+//! not carry Carina's header are refused. [`FakeConfig::for_arm`] gives it a calibration of
+//! its own ([`FAKE_CALIBRATION_DELTAS`]).
 //!
 //! Bind to `127.0.0.1` with port 0 for parallel tests; bind to another `127.0.0.x` with the
 //! standard ports for clients whose ports are fixed (`ur_rtde`). Every thread ends when the
@@ -12,9 +14,11 @@
 pub mod model;
 mod sessions;
 
+use crate::primary::KinematicsInfo;
 use crate::rtde::client::ControllerVersion;
 use crate::{Result, UrError};
-use carina_core::ForwardKinematics;
+use carina_core::{ForwardKinematics, UrPose};
+use carina_kinematics::DhTable;
 use model::ControllerModel;
 use std::collections::BTreeMap;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -35,13 +39,20 @@ pub struct FakeConfig {
     pub dashboard_port: u16,
     /// Script port (0 = ephemeral).
     pub script_port: u16,
+    /// Primary-interface port (0 = ephemeral).
+    pub primary_port: u16,
     /// Initial joints (rad).
     pub initial_q: [f64; 6],
     /// Joint speed limits (rad/s): the controller's side of the limits. [`FakeConfig::for_arm`]
     /// takes them from the arm's URDF, as the host's guards do; the default is the UR10e's.
     pub max_qd: [f64; 6],
-    /// Forward kinematics for `actual_TCP_pose`.
+    /// Forward kinematics for `actual_TCP_pose` (the controller's own: calibrated).
     pub kinematics: Option<Arc<dyn ForwardKinematics>>,
+    /// The tool offset the controller reports (`tcp_offset`): `flange_from_tcp` of
+    /// `kinematics`.
+    pub tcp_offset: UrPose,
+    /// The calibration the primary interface sends (none: it sends no kinematics info).
+    pub kinematics_info: Option<KinematicsInfo>,
     /// Controller version reported over RTDE.
     pub version: ControllerVersion,
     /// Field names this controller answers `NOT_FOUND` for (fault injection).
@@ -57,9 +68,12 @@ impl Default for FakeConfig {
             rtde_port: 0,
             dashboard_port: 0,
             script_port: 0,
+            primary_port: 0,
             initial_q: [0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, 0.0],
             max_qd: [2.0 * PI / 3.0, 2.0 * PI / 3.0, PI, PI, PI, PI],
             kinematics: None,
+            tcp_offset: UrPose([0.0; 6]),
+            kinematics_info: None,
             version: ControllerVersion {
                 major: 5,
                 minor: 11,
@@ -72,20 +86,52 @@ impl Default for FakeConfig {
     }
 }
 
+/// The fake controllers' own calibration: corrections of the size a factory calibration has
+/// (tenths of a millimetre and of a milliradian, and the large cancelling `d` offsets of the
+/// three parallel axes UR's calibrations are known for). Host FK on the nominal table misses
+/// its `actual_TCP_pose` by about 0.6 mm, so every test against a fake exercises the
+/// calibration check.
+pub const FAKE_CALIBRATION_DELTAS: DhTable = DhTable {
+    theta_rad: [1.1e-4, -1.8e-4, 2.6e-4, -1.5e-4, 2.0e-4, -0.8e-4],
+    a_m: [1.5e-5, 2.9e-4, -2.4e-4, 1.2e-5, -1.8e-5, 0.0],
+    d_m: [3.5e-5, 0.1093, -0.2277, 0.1185, 9.0e-5, -6.0e-5],
+    alpha_rad: [-1.2e-4, 2.8e-4, -2.3e-4, 1.6e-4, -0.9e-4, 0.0],
+};
+
 impl FakeConfig {
-    /// A controller for the arm `model` (loaded from its URDF) at rest at `initial_q`: its
-    /// forward kinematics give `actual_TCP_pose` and its joint speed limits are the
-    /// controller's, the same URDF limits the host's guards enforce. Ports are ephemeral on
-    /// 127.0.0.1.
-    pub fn for_arm(model: Arc<carina_kinematics::ArmModel>, initial_q: [f64; 6]) -> Self {
+    /// A controller for the arm `model` (loaded from its URDF, nominal) at rest at
+    /// `initial_q`, with a calibration of its own ([`FAKE_CALIBRATION_DELTAS`] on the
+    /// model's DH table): its `actual_TCP_pose` is the calibrated FK with `model`'s tool
+    /// (reported as `tcp_offset`), its primary interface sends the calibrated table, and its
+    /// joint speed limits are the URDF's, as the host's guards take them. Ports are ephemeral
+    /// on 127.0.0.1.
+    pub fn for_arm(model: Arc<carina_kinematics::ArmModel>, initial_q: [f64; 6]) -> Result<Self> {
         let v = &model.limits().max_velocity_rad_per_s;
         let max_qd = std::array::from_fn(|i| v.get(i).copied().unwrap_or(f64::INFINITY));
-        Self {
+        let info = KinematicsInfo {
+            checksum: [
+                0x5eed_0001,
+                0x5eed_0002,
+                0x5eed_0003,
+                0x5eed_0004,
+                0x5eed_0005,
+                0x5eed_0006,
+            ],
+            dh: DhTable::nominal(&model.dh()).plus(&FAKE_CALIBRATION_DELTAS),
+            calibration_status: 2,
+        };
+        let calibrated = model
+            .nominal()
+            .with_dh_calibration(&info.dh, info.checksum)
+            .map_err(|e| UrError::Refused(format!("fake controller calibration: {e}")))?;
+        Ok(Self {
             initial_q,
             max_qd,
-            kinematics: Some(model),
+            tcp_offset: UrPose::from_isometry(&model.flange_from_tcp()),
+            kinematics: Some(Arc::new(calibrated)),
+            kinematics_info: Some(info),
             ..Self::default()
-        }
+        })
     }
 }
 
@@ -117,6 +163,7 @@ pub struct FakeController {
     rtde: SocketAddr,
     dashboard: SocketAddr,
     script: SocketAddr,
+    primary: SocketAddr,
     threads: Vec<JoinHandle<()>>,
 }
 
@@ -140,17 +187,16 @@ impl FakeController {
         let lr = bind(cfg.ip, cfg.rtde_port, "rtde")?;
         let ld = bind(cfg.ip, cfg.dashboard_port, "dashboard")?;
         let ls = bind(cfg.ip, cfg.script_port, "script")?;
+        let lp = bind(cfg.ip, cfg.primary_port, "primary")?;
         let addr = |l: &TcpListener| {
             l.local_addr()
                 .map_err(|e| UrError::io("fake: local address", e))
         };
-        let (rtde, dashboard, script) = (addr(&lr)?, addr(&ld)?, addr(&ls)?);
+        let (rtde, dashboard, script, primary) = (addr(&lr)?, addr(&ld)?, addr(&ls)?, addr(&lp)?);
+        let mut model = ControllerModel::new(cfg.initial_q, cfg.max_qd, cfg.kinematics.clone());
+        model.tcp_offset = cfg.tcp_offset;
         let ctl = Arc::new(Ctl {
-            model: Mutex::new(ControllerModel::new(
-                cfg.initial_q,
-                cfg.max_qd,
-                cfg.kinematics.clone(),
-            )),
+            model: Mutex::new(model),
             cfg,
             stop: AtomicBool::new(false),
             epoch: AtomicU64::new(0),
@@ -166,6 +212,7 @@ impl FakeController {
             (lr, sessions::Kind::Rtde),
             (ld, sessions::Kind::Dashboard),
             (ls, sessions::Kind::Script),
+            (lp, sessions::Kind::Primary),
         ] {
             let c = Arc::clone(&ctl);
             threads.push(std::thread::spawn(move || {
@@ -177,6 +224,7 @@ impl FakeController {
             rtde,
             dashboard,
             script,
+            primary,
             threads,
         })
     }
@@ -189,6 +237,11 @@ impl FakeController {
     pub fn dashboard_addr(&self) -> SocketAddr {
         self.dashboard
     }
+    /// Primary-interface endpoint.
+    pub fn primary_addr(&self) -> SocketAddr {
+        self.primary
+    }
+
     /// Script endpoint.
     pub fn script_addr(&self) -> SocketAddr {
         self.script

@@ -46,6 +46,8 @@ pub struct ControllerModel {
     pub max_qd: [f64; 6],
     /// Forward kinematics for `actual_TCP_pose` (zeros without one).
     pub kinematics: Option<Arc<dyn ForwardKinematics>>,
+    /// The tool offset reported as `tcp_offset` (`flange_from_tcp` of `kinematics`).
+    pub tcp_offset: UrPose,
     /// Input int registers.
     pub in_int: [i32; 48],
     /// Input double registers.
@@ -89,6 +91,7 @@ impl ControllerModel {
             t_s: 0.0,
             max_qd,
             kinematics,
+            tcp_offset: UrPose([0.0; 6]),
             in_int: [0; 48],
             in_double: [0.0; 48],
             out_int: [0; 48],

@@ -21,6 +21,7 @@ pub(crate) enum Kind {
     Rtde,
     Dashboard,
     Script,
+    Primary,
 }
 
 pub(crate) fn step_loop(ctl: Arc<Ctl>) {
@@ -52,6 +53,7 @@ pub(crate) fn accept_loop(ctl: Arc<Ctl>, listener: TcpListener, kind: Kind) {
                     Kind::Rtde => rtde_session(c, s, epoch),
                     Kind::Dashboard => dashboard_session(c, s, epoch),
                     Kind::Script => script_session(c, s, epoch),
+                    Kind::Primary => primary_session(c, s, epoch),
                 }));
             }
             Err(_) => std::thread::sleep(Duration::from_millis(5)),
@@ -94,6 +96,7 @@ fn output_value(sim: &ControllerModel, name: &str, t: FieldType) -> Value {
         "actual_q" | "target_q" => Value::Vector6d(sim.q),
         "actual_qd" | "target_qd" => Value::Vector6d(sim.qd),
         "actual_TCP_pose" | "target_TCP_pose" => pose(),
+        "tcp_offset" => Value::Vector6d(sim.tcp_offset.0),
         "runtime_state" => Value::Uint32(sim.runtime_state),
         "robot_mode" => Value::Int32(sim.robot_mode),
         "safety_mode" | "safety_status" => Value::Int32(sim.safety_mode),
@@ -529,5 +532,36 @@ fn script_session(ctl: Arc<Ctl>, mut s: TcpStream, epoch: u64) {
                 }
             }
         }
+    }
+}
+
+/// The primary interface: a version message on connect, then a robot-state message carrying
+/// the kinematics info every 100 ms (the controller's 10 Hz); nothing read.
+fn primary_session(ctl: Arc<Ctl>, mut s: TcpStream, epoch: u64) {
+    let mut version = vec![0u8; 8 + 2];
+    version.push(3); // robot message type: version
+    let name = b"URControl";
+    version.push(name.len() as u8);
+    version.extend_from_slice(name);
+    let v = ctl.cfg.version;
+    version.extend_from_slice(&[v.major as u8, v.minor as u8]);
+    version.extend_from_slice(&(v.bugfix as i32).to_be_bytes());
+    version.extend_from_slice(&(v.build as i32).to_be_bytes());
+    if s.write_all(&crate::primary::message(
+        crate::primary::MESSAGE_VERSION,
+        &version,
+    ))
+    .is_err()
+    {
+        return;
+    }
+    while alive(&ctl, epoch) {
+        if let Some(info) = &ctl.cfg.kinematics_info
+            && s.write_all(&crate::primary::robot_state_message(info))
+                .is_err()
+        {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(100));
     }
 }

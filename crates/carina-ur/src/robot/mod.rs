@@ -35,6 +35,22 @@ pub struct RobotReport {
     pub program_running: bool,
     /// One RTDE state sample.
     pub state: RobotState,
+    /// The arm's kinematics as the host would use them, checked against `state` (filled by
+    /// [`crate::cell::check`] when the cell file names the arms' URDFs).
+    pub kinematics: Option<KinematicsReport>,
+}
+
+/// The host's kinematics of one arm, and how well they agree with the controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicsReport {
+    /// The URDF's controller frames ([`carina_kinematics::ArmFrames`], in words).
+    pub frames: String,
+    /// The calibration in use ([`crate::calibration::describe`]).
+    pub calibration: String,
+    /// Host FK of `actual_q` (flange · `tcp_offset`) to `actual_TCP_pose` (m).
+    pub disagreement_m: f64,
+    /// The same, in orientation (rad).
+    pub disagreement_rad: f64,
 }
 
 /// Reads versions, modes and one state sample without writing any input or moving anything.
@@ -62,5 +78,6 @@ pub fn inspect(rtde: SocketAddr, dashboard: SocketAddr, timeout: Duration) -> Re
         safety_status,
         program_running,
         state,
+        kinematics: None,
     })
 }

@@ -68,6 +68,7 @@ pub const OUTPUT_FIELDS: &[&str] = &[
     "actual_q",
     "actual_qd",
     "actual_TCP_pose",
+    "tcp_offset",
     "runtime_state",
     "robot_mode",
     "safety_mode",
@@ -117,6 +118,9 @@ pub struct RobotState {
     pub actual_qd: [f64; 6],
     /// Tool pose in the base frame, UR convention.
     pub actual_tcp_pose: UrPose,
+    /// The controller's tool offset (`flange_from_tcp`, UR convention): what
+    /// `actual_TCP_pose` adds to the flange.
+    pub tcp_offset: UrPose,
     /// Program runtime state (2 = playing).
     pub runtime_state: u32,
     /// Robot mode (7 = running).
@@ -162,6 +166,7 @@ impl RobotState {
             actual_q: vec6("actual_q")?,
             actual_qd: vec6("actual_qd")?,
             actual_tcp_pose: UrPose(vec6("actual_TCP_pose")?),
+            tcp_offset: UrPose(vec6("tcp_offset")?),
             runtime_state: u32::try_from(runtime).unwrap_or(u32::MAX),
             robot_mode: i32::try_from(int("robot_mode")?).unwrap_or(-1),
             safety_mode: i32::try_from(int("safety_mode")?).unwrap_or(0),

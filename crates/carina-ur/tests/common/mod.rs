@@ -42,9 +42,21 @@ pub fn fake() -> FakeController {
 /// A UR10e controller at [`HOME`] with the URDF model's kinematics and joint speed limits;
 /// `cfg` sets the rest.
 pub fn fake_with(cfg: FakeConfig) -> FakeController {
-    let arm = FakeConfig::for_arm(ur10e_kinematics(), HOME);
+    let arm = FakeConfig::for_arm(ur10e_kinematics(), HOME).expect("fake calibration");
+    let own_kinematics = cfg.kinematics.is_some();
     FakeController::start(FakeConfig {
         kinematics: cfg.kinematics.or(arm.kinematics),
+        // A test that brings its own kinematics brings no calibration with them.
+        kinematics_info: if own_kinematics {
+            cfg.kinematics_info
+        } else {
+            cfg.kinematics_info.or(arm.kinematics_info)
+        },
+        tcp_offset: if own_kinematics {
+            cfg.tcp_offset
+        } else {
+            arm.tcp_offset
+        },
         initial_q: HOME,
         max_qd: arm.max_qd,
         ..cfg
