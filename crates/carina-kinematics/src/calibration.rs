@@ -164,7 +164,7 @@ pub struct ArmCalibration {
 }
 
 /// The six joints of a calibration YAML, in chain order.
-const YAML_JOINTS: [&str; 6] = [
+pub const YAML_JOINTS: [&str; 6] = [
     "shoulder",
     "upper_arm",
     "forearm",

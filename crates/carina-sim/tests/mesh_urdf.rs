@@ -27,32 +27,11 @@ fn scene(meshes: bool) -> Scene {
     s
 }
 
-/// Every collider's world position, sorted.
-fn collider_positions(cell: &SimCell) -> Vec<[f64; 3]> {
-    let mut v: Vec<[f64; 3]> = cell
-        .physics()
-        .colliders
-        .iter()
-        .map(|(_, c)| {
-            let t = c.position().translation;
-            [f64::from(t.x), f64::from(t.y), f64::from(t.z)]
-        })
-        .collect();
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v
-}
-
 #[test]
 fn every_mesh_is_a_collider_where_its_primitive_twin_is() {
     let a = SimCell::from_scene(&scene(false)).unwrap();
     let b = SimCell::from_scene(&scene(true)).unwrap();
-    let (pa, pb) = (collider_positions(&a), collider_positions(&b));
-    assert_eq!(pa.len(), pb.len(), "a mesh collider is missing");
-    let worst = pa
-        .iter()
-        .zip(&pb)
-        .map(|(x, y)| (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
+    let worst = common::worst_collider_offset_m(&a, &b);
     assert!(worst < 1e-5, "colliders differ by up to {worst:e} m");
     assert!(b.load_warnings().is_empty(), "{:?}", b.load_warnings());
 }

@@ -8,21 +8,6 @@ mod common;
 use carina_sim::{ArmId, SimCell};
 use std::path::Path;
 
-/// Every collider's world position, sorted.
-fn collider_positions(cell: &SimCell) -> Vec<[f64; 3]> {
-    let mut v: Vec<[f64; 3]> = cell
-        .physics()
-        .colliders
-        .iter()
-        .map(|(_, c)| {
-            let t = c.position().translation;
-            [f64::from(t.x), f64::from(t.y), f64::from(t.z)]
-        })
-        .collect();
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v
-}
-
 #[test]
 fn the_ros_industrial_layout_stands_where_the_projects_urdf_does() {
     let own = common::scene("model_1");
@@ -40,13 +25,7 @@ fn the_ros_industrial_layout_stands_where_the_projects_urdf_does() {
     // Held for 0.2 s of physics, every collider (links, tools, plate, tissue) agrees.
     a.step_n(48).unwrap();
     b.step_n(48).unwrap();
-    let (pa, pb) = (collider_positions(&a), collider_positions(&b));
-    assert_eq!(pa.len(), pb.len());
-    let worst = pa
-        .iter()
-        .zip(&pb)
-        .map(|(x, y)| (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
+    let worst = common::worst_collider_offset_m(&a, &b);
     assert!(worst < 1e-5, "colliders differ by up to {worst:e} m");
     for id in [ArmId::Ur10e, ArmId::Ur5] {
         let (qa, qb) = (a.actual_q(id), b.actual_q(id));

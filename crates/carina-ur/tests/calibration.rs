@@ -85,16 +85,9 @@ fn a_calibration_yaml_gives_the_same_model() {
     .unwrap();
     // Written in the ROS description's format.
     let mut yaml = String::from("kinematics:\n");
-    for (name, o) in [
-        "shoulder",
-        "upper_arm",
-        "forearm",
-        "wrist_1",
-        "wrist_2",
-        "wrist_3",
-    ]
-    .iter()
-    .zip(&from_dh.joint_origins)
+    for (name, o) in carina_kinematics::calibration::YAML_JOINTS
+        .iter()
+        .zip(&from_dh.joint_origins)
     {
         let (r, p, y) = o.rotation.euler_angles();
         let t = o.translation.vector;

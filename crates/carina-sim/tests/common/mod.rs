@@ -82,3 +82,33 @@ pub fn approach_from_above(cell: &mut SimCell, above: &Pose) {
         cell.events()
     );
 }
+
+/// Every collider's world position, sorted.
+pub fn collider_positions(cell: &SimCell) -> Vec<[f64; 3]> {
+    let mut v: Vec<[f64; 3]> = cell
+        .physics()
+        .colliders
+        .iter()
+        .map(|(_, c)| {
+            let t = c.position().translation;
+            [f64::from(t.x), f64::from(t.y), f64::from(t.z)]
+        })
+        .collect();
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v
+}
+
+/// The largest coordinate difference (m) between two cells' colliders, matched in sorted
+/// order; their counts must agree.
+pub fn worst_collider_offset_m(a: &SimCell, b: &SimCell) -> f64 {
+    let (pa, pb) = (collider_positions(a), collider_positions(b));
+    assert_eq!(
+        pa.len(),
+        pb.len(),
+        "the cells have different numbers of colliders"
+    );
+    pa.iter()
+        .zip(&pb)
+        .map(|(x, y)| (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max)
+}
