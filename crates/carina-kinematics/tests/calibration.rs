@@ -43,6 +43,12 @@ fn calibrated_fk_is_the_controllers_dh_product_over_10000_joint_vectors() {
                     .norm(),
             );
         }
+        eprintln!(
+            "{}: calibrated FK vs the DH product: worst {worst:.2e} m|rad over 10,000; the \
+             calibration moves the flange up to {:.3} mm",
+            arm.chain().source,
+            moved * 1e3
+        );
         assert!(worst < 1e-9, "calibrated FK deviates by {worst:e}");
         // The corrections are not nothing: the nominal arm is off by more than 0.1 mm.
         assert!(

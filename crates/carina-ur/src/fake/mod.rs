@@ -89,8 +89,8 @@ impl Default for FakeConfig {
 /// The fake controllers' own calibration: corrections of the size a factory calibration has
 /// (tenths of a millimetre and of a milliradian, and the large cancelling `d` offsets of the
 /// three parallel axes UR's calibrations are known for). Host FK on the nominal table misses
-/// its `actual_TCP_pose` by about 0.6 mm, so every test against a fake exercises the
-/// calibration check.
+/// its `actual_TCP_pose` by 0.28 mm at the tests' home (the UR10e with the cautery tool), so
+/// every test against a fake exercises the calibration check.
 pub const FAKE_CALIBRATION_DELTAS: DhTable = DhTable {
     theta_rad: [1.1e-4, -1.8e-4, 2.6e-4, -1.5e-4, 2.0e-4, -0.8e-4],
     a_m: [1.5e-5, 2.9e-4, -2.4e-4, 1.2e-5, -1.8e-5, 0.0],
