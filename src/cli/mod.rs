@@ -5,6 +5,7 @@ pub mod capture;
 pub mod dataset;
 pub mod fit_study;
 pub mod hw;
+pub mod rehearse;
 pub mod robot;
 pub mod scene;
 pub mod study;
@@ -74,6 +75,10 @@ pub enum Command {
     /// Reach-in / Resect / Retract cycle, on the simulated cell (a scene) or the real UR cell
     /// (`--backend ur --config cell.toml`); writes summary.json and cycles.csv.
     Trial(trial::TrialArgs),
+    /// Rehearse the real cell on the twin: two fake UR controllers on loopback whose motion,
+    /// cautery output and captures are the simulated cell's; `carina trial --backend ur`
+    /// runs against the cell file it serves, and it writes the ground-truth outcome.
+    Rehearse(rehearse::RehearseArgs),
     /// Many trials in parallel: N seeded random tissue models (or given scenes), one CSV row
     /// each, a summary with percentiles and worst cases, SVG plots; `--shard K/M` and `merge`.
     Study(study::StudyArgs),
@@ -110,6 +115,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<()> {
         Command::Hw(a) => hw::run(a),
         Command::Scripted(a) => trial::run_scripted(a),
         Command::Trial(a) => trial::run(a),
+        Command::Rehearse(a) => rehearse::run(a),
         Command::Study(a) => study::run(a),
         Command::Bench(c) => bench::run(c),
     }

@@ -59,6 +59,14 @@ pub struct DhTable {
 }
 
 impl DhTable {
+    /// All zeros: no corrections.
+    pub const ZERO: DhTable = DhTable {
+        theta_rad: [0.0; 6],
+        a_m: [0.0; 6],
+        d_m: [0.0; 6],
+        alpha_rad: [0.0; 6],
+    };
+
     /// The nominal table of a UR arm (θ = 0).
     pub fn nominal(dh: &UrDh) -> Self {
         Self {

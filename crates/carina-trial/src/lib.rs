@@ -16,6 +16,7 @@
 
 pub mod check;
 pub mod error;
+pub mod rehearse;
 pub mod robots;
 pub mod sim;
 pub mod study;

@@ -122,8 +122,17 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     }
     cell.cautery.set_power_w(0.0)?;
 
-    // The cell file names no gripper: the cut is checked against nothing but the wall.
+    // The gripper where the cell file says it stands (the cut is then checked against its
+    // jaws, as on the simulated cell); without one, against nothing but the wall.
     let tool_solids = carina_planner::tool_solids(&proc.tool_urdf)?;
+    let mut obstacles = Vec::new();
+    if let (Some(urdf), Some(pose)) = (&proc.gripper_urdf, &proc.gripper_pose) {
+        let trachea_from_gripper = proc.tissue_pose.to_pose().inverse() * pose.to_pose();
+        obstacles = carina_planner::urdf_solids(urdf, "gripper_base", &[])?;
+        for o in &mut obstacles {
+            o.pose = trachea_from_gripper * o.pose;
+        }
+    }
     let tool_model = crate::tool_model(&proc.tool_urdf)?;
     let model = CellModel {
         arm: &arm,
@@ -131,7 +140,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         world_from_trachea: proc.tissue_pose.to_pose(),
         home_q_rad: home,
         tool_solids: &tool_solids,
-        obstacles_in_trachea: &[],
+        obstacles_in_trachea: &obstacles,
         arm_solids: None,
         standing_in_base: &[],
         tool_model: Some(&tool_model),

@@ -284,6 +284,34 @@ impl SimCell {
             .ok_or(HalError::UnknownMotion(motion))
     }
 
+    /// Servo mode, as a controller's `servoj`: from the next step on the arm's set-point is
+    /// `q_rad` (a running motion ends `Stopped`). Refused while the arm is faulted, for the
+    /// wrong number of joints, or outside the joint limits.
+    pub fn servo(&mut self, id: ArmId, q_rad: &[f64]) -> carina_hal::Result<()> {
+        let arm = self.arm_mut(id);
+        if q_rad.len() != arm.limits.dof() {
+            return Err(HalError::InvalidCommand(format!(
+                "{}: servo set-point has {} joints, the arm {}",
+                id.name(),
+                q_rad.len(),
+                arm.limits.dof()
+            )));
+        }
+        if let Some(f) = &arm.motion.fault {
+            return Err(HalError::Fault(format!("{} is faulted: {f}", id.name())));
+        }
+        if let Some((i, name)) = arm.limits.position_violation(q_rad) {
+            return Err(HalError::OutOfRange(format!(
+                "{}: servo set-point joint {i} ({name}) = {} rad is outside its limits",
+                id.name(),
+                q_rad[i]
+            )));
+        }
+        arm.motion.stop(q_rad);
+        arm.motion.hold_q = q_rad.to_vec();
+        Ok(())
+    }
+
     /// Stops an arm where it is.
     pub fn stop(&mut self, id: ArmId) {
         let arm = self.arm_mut(id);

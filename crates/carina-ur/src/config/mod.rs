@@ -16,7 +16,7 @@
 //! | `[camera]` | the capture folder, trigger command, timeout, scale, optional hand-eye pose ([`CaptureConfig`]) |
 //! | `[planner]` | as in a scene (cuts, offset, pitch, surface model, `tension_per_cut_m`); paper defaults when left out |
 //! | `[supervisor]` | as in a scene, but `policy` must be `"interactive"`; left out: interactive with the paper's thresholds |
-//! | `[procedure]` | the cell facts `carina trial --backend ur` needs: `tissue_pose`, `ur10e_urdf`, `tool_urdf`, `ur5_urdf`, `grip_x_m` ([`ProcedureSetup`]); `carina hw check` ignores it |
+//! | `[procedure]` | the cell facts `carina trial --backend ur` needs: `tissue_pose`, `ur10e_urdf`, `tool_urdf`, `ur5_urdf`, `grip_x_m`, `gripper_urdf` + `gripper_pose` ([`ProcedureSetup`]); `carina hw check` reads only the URDFs, for the frames and the calibration check |
 //!
 //! The arms' joint limits come from the URDFs (`procedure.ur10e_urdf`, `procedure.ur5_urdf`),
 //! capped at `safety.max_joint_speed_rad_per_s`.
@@ -221,6 +221,14 @@ pub struct ProcedureSetup {
     /// point, m), measured when it is clamped; the first cut keeps clear of it.
     #[serde(default)]
     pub grip_x_m: Option<f64>,
+    /// The gripper's URDF (relative to the config file), when the cell knows where it stands:
+    /// the planner then checks the cut against its jaws, as the simulated cell does. Needs
+    /// `gripper_pose`.
+    #[serde(default)]
+    pub gripper_urdf: Option<PathBuf>,
+    /// `world_from_gripper_base`: where the gripper stands, measured when it is placed.
+    #[serde(default)]
+    pub gripper_pose: Option<PoseConfig>,
 }
 
 /// The supervisor of a cell when `[supervisor]` is left out: a person at the terminal, with
@@ -287,6 +295,9 @@ impl CellConfig {
                 resolve(&mut proc.ur10e_urdf);
                 resolve(&mut proc.tool_urdf);
                 resolve(&mut proc.ur5_urdf);
+                if let Some(g) = &mut proc.gripper_urdf {
+                    resolve(g);
+                }
             }
         }
         Ok(cfg)

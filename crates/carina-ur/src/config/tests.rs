@@ -122,6 +122,16 @@ fn bad_values_are_named() {
             "outputs.cautery.index",
         ),
         ("grip_x_m = 0.011", "grip_x_m = inf", "procedure.grip_x_m"),
+        (
+            "grip_x_m = 0.011",
+            "grip_x_m = 0.011\ngripper_urdf = \"../../../urdf/gripper.urdf\"",
+            "procedure.gripper_pose",
+        ),
+        (
+            "grip_x_m = 0.011",
+            "grip_x_m = 0.011\ngripper_pose = { xyz_m = [0.04, 0.0, 0.0] }",
+            "procedure.gripper_urdf",
+        ),
     ];
     for (from, to, field) in cases {
         let text = EXAMPLE.replace(from, to);

@@ -141,6 +141,33 @@ impl CellConfig {
                 format!("must be finite, got {g}"),
             ));
         }
+        if let Some(p) = &self.procedure {
+            match (&p.gripper_urdf, &p.gripper_pose) {
+                (Some(_), None) => {
+                    return Err(err(
+                        "procedure.gripper_pose",
+                        "is needed with procedure.gripper_urdf (where the gripper stands)".into(),
+                    ));
+                }
+                (None, Some(_)) => {
+                    return Err(err(
+                        "procedure.gripper_urdf",
+                        "is needed with procedure.gripper_pose".into(),
+                    ));
+                }
+                (_, Some(pose)) => {
+                    if pose
+                        .xyz_m
+                        .iter()
+                        .chain(&pose.rpy_rad)
+                        .any(|v| !v.is_finite())
+                    {
+                        return Err(err("procedure.gripper_pose", "must be finite".into()));
+                    }
+                }
+                (None, None) => {}
+            }
+        }
         Ok(())
     }
 }

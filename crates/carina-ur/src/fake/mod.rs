@@ -106,6 +106,17 @@ impl FakeConfig {
     /// joint speed limits are the URDF's, as the host's guards take them. Ports are ephemeral
     /// on 127.0.0.1.
     pub fn for_arm(model: Arc<carina_kinematics::ArmModel>, initial_q: [f64; 6]) -> Result<Self> {
+        Self::for_arm_with_deltas(model, initial_q, &FAKE_CALIBRATION_DELTAS)
+    }
+
+    /// [`FakeConfig::for_arm`] with the calibration corrections `deltas` (all zero: a
+    /// controller that computes with the nominal table, as the rehearsal's simulated arms
+    /// move).
+    pub fn for_arm_with_deltas(
+        model: Arc<carina_kinematics::ArmModel>,
+        initial_q: [f64; 6],
+        deltas: &DhTable,
+    ) -> Result<Self> {
         let v = &model.limits().max_velocity_rad_per_s;
         let max_qd = std::array::from_fn(|i| v.get(i).copied().unwrap_or(f64::INFINITY));
         let info = KinematicsInfo {
@@ -117,7 +128,7 @@ impl FakeConfig {
                 0x5eed_0005,
                 0x5eed_0006,
             ],
-            dh: DhTable::nominal(&model.dh()).plus(&FAKE_CALIBRATION_DELTAS),
+            dh: DhTable::nominal(&model.dh()).plus(deltas),
             calibration_status: 2,
         };
         let calibrated = model

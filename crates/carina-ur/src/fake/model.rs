@@ -34,6 +34,16 @@ struct MoveJ {
     elapsed_s: f64,
 }
 
+/// The measured state of the robot a controller drives, when it is not the controller's own
+/// kinematic model (the rehearsal's simulated arm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantState {
+    /// Joint positions (rad).
+    pub q: [f64; 6],
+    /// Joint velocities (rad/s).
+    pub qd: [f64; 6],
+}
+
 /// The whole simulated controller state.
 pub struct ControllerModel {
     /// Joint positions (rad).
@@ -46,6 +56,9 @@ pub struct ControllerModel {
     pub max_qd: [f64; 6],
     /// Forward kinematics for `actual_TCP_pose` (zeros without one).
     pub kinematics: Option<Arc<dyn ForwardKinematics>>,
+    /// The measured joints of a plant the controller drives (a simulated robot, see
+    /// [`ControllerModel::actual_q`]); `None`: the commanded joints are the measured ones.
+    pub plant: Option<PlantState>,
     /// The tool offset reported as `tcp_offset` (`flange_from_tcp` of `kinematics`).
     pub tcp_offset: UrPose,
     /// Input int registers.
@@ -92,6 +105,7 @@ impl ControllerModel {
             max_qd,
             kinematics,
             tcp_offset: UrPose([0.0; 6]),
+            plant: None,
             in_int: [0; 48],
             in_double: [0.0; 48],
             out_int: [0; 48],
@@ -109,10 +123,20 @@ impl ControllerModel {
         }
     }
 
-    /// Tool pose in the base frame (UR convention).
+    /// Measured joint positions (rad): the plant's when one is attached, else the commanded.
+    pub fn actual_q(&self) -> [f64; 6] {
+        self.plant.map_or(self.q, |p| p.q)
+    }
+
+    /// Measured joint velocities (rad/s), as [`ControllerModel::actual_q`].
+    pub fn actual_qd(&self) -> [f64; 6] {
+        self.plant.map_or(self.qd, |p| p.qd)
+    }
+
+    /// Tool pose in the base frame (UR convention), of the measured joints.
     pub fn tcp_pose(&self) -> UrPose {
         match &self.kinematics {
-            Some(k) => UrPose::from_isometry(&k.base_from_tcp(&self.q)),
+            Some(k) => UrPose::from_isometry(&k.base_from_tcp(&self.actual_q())),
             None => UrPose([0.0; 6]),
         }
     }

@@ -93,8 +93,10 @@ fn output_value(sim: &ControllerModel, name: &str, t: FieldType) -> Value {
     let playing = sim.runtime_state == 2;
     match name {
         "timestamp" => Value::Double(sim.t_s),
-        "actual_q" | "target_q" => Value::Vector6d(sim.q),
-        "actual_qd" | "target_qd" => Value::Vector6d(sim.qd),
+        "actual_q" => Value::Vector6d(sim.actual_q()),
+        "actual_qd" => Value::Vector6d(sim.actual_qd()),
+        "target_q" => Value::Vector6d(sim.q),
+        "target_qd" => Value::Vector6d(sim.qd),
         "actual_TCP_pose" | "target_TCP_pose" => pose(),
         "tcp_offset" => Value::Vector6d(sim.tcp_offset.0),
         "runtime_state" => Value::Uint32(sim.runtime_state),
