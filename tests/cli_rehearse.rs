@@ -102,22 +102,8 @@ impl Running {
 
 /// `carina trial --backend ur` on the served cell file, a person answering `answers`.
 fn trial_ur(cell: &Path, out: &Path, cuts: u32, answers: &str) -> (bool, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_carina"))
-        .args([
-            "trial",
-            "--backend",
-            "ur",
-            "--cuts",
-            &cuts.to_string(),
-            "--config",
-        ])
-        .arg(cell)
-        .arg("--out")
-        .arg(out)
-        .current_dir(root())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+    let mut child = common::ur_trial(cell, out)
+        .args(["--cuts", &cuts.to_string()])
         .spawn()
         .unwrap();
     child

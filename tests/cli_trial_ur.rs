@@ -192,17 +192,7 @@ fn cell(cuts: u32) -> Cell {
 
 /// `carina trial --backend ur` on the cell, writing into `out`, all pipes open.
 fn spawn_trial(c: &Cell, out: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_carina"))
-        .args(["trial", "--backend", "ur", "--config"])
-        .arg(&c.cfg)
-        .arg("--out")
-        .arg(out)
-        .current_dir(root())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+    common::ur_trial(&c.cfg, out).spawn().unwrap()
 }
 
 #[test]

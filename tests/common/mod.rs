@@ -11,6 +11,20 @@ pub fn command() -> Command {
     c
 }
 
+/// `carina trial --backend ur --config CELL --out OUT` from the repository root, standard
+/// input, output and error piped.
+pub fn ur_trial(cell: &std::path::Path, out: &std::path::Path) -> Command {
+    let mut c = command();
+    c.args(["trial", "--backend", "ur", "--config"])
+        .arg(cell)
+        .arg("--out")
+        .arg(out)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    c
+}
+
 /// Runs `carina` with `args` from the repository root.
 pub fn carina(args: &[&str]) -> Output {
     command().args(args).output().expect("carina runs")

@@ -4,7 +4,7 @@
 use crate::camera::CaptureCamera;
 use crate::config::{CellConfig, ControllerConfig, GripperConfig};
 use crate::digital_out::{DigitalOutputGripper, ManualGripper, UrCautery};
-use crate::robot::{KinematicsReport, LinkConfig, RobotReport, UrRobot, inspect};
+use crate::robot::{KinematicsReport, LinkConfig, RobotReport, UrRobot, inspect, read_state};
 use crate::{Result, UrError};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
 use carina_hal::guard::{self, CutSpeedLimit, GuardLimits, WorkspaceBox, capped};
@@ -126,7 +126,7 @@ impl UrCell {
         // Before any program is sent: the host's FK must land where each controller says its
         // tool is.
         for (name, r, model) in [("ur10e", r10, &ur10e_model), ("ur5", r5, &ur5_model)] {
-            let state = inspect(r.rtde_addr(), r.dashboard_addr(), AGREEMENT_READ_TIMEOUT)?.state;
+            let (_, state) = read_state(r.rtde_addr(), AGREEMENT_READ_TIMEOUT)?;
             crate::calibration::check_agreement(name, model, &state)?;
         }
         let ur10e = Arc::new(UrRobot::connect(link_config(

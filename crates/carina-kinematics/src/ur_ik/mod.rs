@@ -13,6 +13,7 @@ pub use refine::{refine_on_chain, solve_on_chain};
 pub use select::{fit_to_limits, nearest_in_limits, weighted_distance_sq};
 pub use solve::{same_solution, solve_dh, unreachable_reason, wrap_to_pi};
 
+use crate::calibration::DhTable;
 use crate::chain::{JointKind, SerialChain};
 use crate::{KinematicsError, Result};
 use carina_core::Pose;
@@ -57,20 +58,10 @@ impl UrDh {
         d6: 0.0823,
     };
 
-    /// `dh0_from_dh6` by the DH product (used to cross-check loaded chains).
+    /// `dh0_from_dh6` by the DH product (used to cross-check loaded chains): the nominal
+    /// [`DhTable`]'s.
     pub fn fk(&self, q: &[f64; 6]) -> Pose {
-        let d = [self.d1, 0.0, 0.0, self.d4, self.d5, self.d6];
-        let a = [0.0, self.a2, self.a3, 0.0, 0.0, 0.0];
-        let alpha = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
-        (0..6).fold(Pose::identity(), |t, i| {
-            t * Pose::from_parts(
-                Translation3::new(0.0, 0.0, d[i]),
-                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[i]),
-            ) * Pose::from_parts(
-                Translation3::new(a[i], 0.0, 0.0),
-                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), alpha[i]),
-            )
-        })
+        DhTable::nominal(self).fk(q)
     }
 
     fn check(&self, source: &str) -> Result<()> {

@@ -93,7 +93,7 @@ impl Rehearsal {
         }
         std::fs::create_dir_all(&opts.camera_dir)
             .map_err(|e| TrialError::Refused(format!("{}: {e}", opts.camera_dir.display())))?;
-        let mut cell = SimCell::from_scene(scene)?;
+        let cell = SimCell::from_scene(scene)?;
         let calibration = cell.estimated_calibration();
         let controller = |id: ArmId, ip: IpAddr| -> Result<FakeController> {
             let kin = Arc::new(cell.kinematics(id).clone());
@@ -133,7 +133,6 @@ impl Rehearsal {
             grip_x_m: cell.gripper_pull().grip_in_trachea.x,
         })
         .map_err(|e| TrialError::Refused(format!("writing the cell file: {e}")))?;
-        cell.record_tip_track(false);
         let controllers = Arc::new([ur10e, ur5]);
         let stop = Arc::new(AtomicBool::new(false));
         let runner = run::Runner {

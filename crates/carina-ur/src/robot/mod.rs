@@ -53,13 +53,8 @@ pub struct KinematicsReport {
     pub disagreement_rad: f64,
 }
 
-/// Reads versions, modes and one state sample without writing any input or moving anything.
-pub fn inspect(rtde: SocketAddr, dashboard: SocketAddr, timeout: Duration) -> Result<RobotReport> {
-    let mut db = DashboardClient::connect(dashboard, timeout)?;
-    let polyscope_version = db.polyscope_version()?;
-    let robot_mode = db.robot_mode()?;
-    let safety_status = db.safety_status()?;
-    let program_running = db.running()?;
+/// The controller's version and one RTDE state sample, without writing any input.
+pub fn read_state(rtde: SocketAddr, timeout: Duration) -> Result<(ControllerVersion, RobotState)> {
     let mut c = RtdeClient::connect(rtde, timeout)?;
     c.negotiate_protocol_version()?;
     let controller_version = c.controller_version()?;
@@ -71,6 +66,17 @@ pub fn inspect(rtde: SocketAddr, dashboard: SocketAddr, timeout: Duration) -> Re
     if !state.is_finite() {
         return Err(UrError::Protocol("non-finite joint state".into()));
     }
+    Ok((controller_version, state))
+}
+
+/// Reads versions, modes and one state sample without writing any input or moving anything.
+pub fn inspect(rtde: SocketAddr, dashboard: SocketAddr, timeout: Duration) -> Result<RobotReport> {
+    let mut db = DashboardClient::connect(dashboard, timeout)?;
+    let polyscope_version = db.polyscope_version()?;
+    let robot_mode = db.robot_mode()?;
+    let safety_status = db.safety_status()?;
+    let program_running = db.running()?;
+    let (controller_version, state) = read_state(rtde, timeout)?;
     Ok(RobotReport {
         polyscope_version,
         controller_version,
