@@ -125,27 +125,30 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let scene = fast_scene(dir.path());
+    let trial = dir.path().join("trial");
     let r = rehearse(
         &scene,
         &dir.path().join("reh"),
         ("127.0.0.51", "127.0.0.52"),
-        &[],
+        &["--trial-out", trial.to_str().unwrap()],
     );
     let (ok, log) = trial_ur(
         &dir.path().join("reh/cell.toml"),
-        &dir.path().join("trial"),
+        &trial,
         6,
         &"a\ny\n".repeat(6),
     );
     let report = r.end();
     assert!(ok, "{log}");
-    let s = json(&dir.path().join("trial/summary.json"));
+    let s = json(&trial.join("summary.json"));
     assert_eq!(s["workflow"]["completed"], true, "{s}");
-    assert_eq!(s["workflow"]["cuts"], 6, "{s}");
-    // The cuts happened in the twin: six activations, a capture per cycle (and the tool
-    // check's), the tumor cut, the wall whole.
-    assert_eq!(report["cautery_activations"], 6, "{report}");
-    assert!(report["captures"].as_u64().unwrap() >= 6, "{report}");
+    let cuts = s["workflow"]["cuts"].as_u64().unwrap();
+    // The ground truth lies beside the trial's report too, and is the rehearsal's.
+    assert_eq!(json(&trial.join("rehearsal.json")), report);
+    // The cuts happened in the twin: an activation per cut, a capture per cycle, the tumor
+    // cut, the wall whole.
+    assert_eq!(report["cautery_activations"], cuts, "{report}");
+    assert!(report["captures"].as_u64().unwrap() >= cuts, "{report}");
     let o = &report["outcome"];
     assert_eq!(o["perforated"], false, "{report}");
     let rehearsed = o["tumor_volume_removed_pct"].as_f64().unwrap();
@@ -160,16 +163,16 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", common::text(&out));
-    let simulated = json(&sim.join("summary.json"))["outcome"]["tumor_volume_removed_pct"]
-        .as_f64()
-        .unwrap();
+    let sim = json(&sim.join("summary.json"));
+    let simulated = sim["outcome"]["tumor_volume_removed_pct"].as_f64().unwrap();
     eprintln!("tumor removed: rehearsal (UR backend) {rehearsed:.2} %, sim trial {simulated:.2} %");
-    // The same physics through two code paths: the UR trial plans every cut the sim trial
-    // plans (the first cuts start within 0.01 mm), but it has no model of the arms'
-    // transits against each other, and its last cycle may plan a longer cut. Measured here:
-    // 1.7 and 2.5 pp apart; #19 asks for 2.
+    // The same physics through two code paths: the UR trial makes the cuts the sim trial
+    // makes and removes what it removes (#19 asks for 2 percentage points). The servo
+    // stream is played on the controllers' clock, which is the physics', so only the few
+    // milliseconds a command takes to arrive differ.
+    assert_eq!(sim["workflow"]["cuts"], cuts, "the sim trial: {sim}");
     assert!(
-        (rehearsed - simulated).abs() <= 5.0,
+        (rehearsed - simulated).abs() <= 2.0,
         "rehearsal {rehearsed:.2} % vs sim trial {simulated:.2} %"
     );
 }

@@ -20,6 +20,11 @@ pub struct RehearseArgs {
     /// Output folder: the served `cell.toml`, the capture folder and `rehearsal.json`.
     #[arg(long, default_value = "sim_results/rehearsal")]
     pub out: PathBuf,
+    /// The folder the trial will write its report to (its `--out`): the rehearsal's
+    /// ground truth is written there too, as `rehearsal.json` beside the trial's
+    /// `summary.json`, and the printed trial command names it.
+    #[arg(long)]
+    pub trial_out: Option<PathBuf>,
     /// End by itself after this much wall time (s).
     #[arg(long, default_value_t = 900.0)]
     pub seconds: f64,
@@ -161,8 +166,12 @@ pub fn run(a: &RehearseArgs) -> anyhow::Result<()> {
         scene.name,
         cell.display()
     );
+    let out_arg = a
+        .trial_out
+        .as_ref()
+        .map_or(String::new(), |d| format!(" --out {}", d.display()));
     println!(
-        "run: carina trial --backend ur --config {}   (Ctrl-C here ends the rehearsal; it ends by itself after {:.0} s)",
+        "run: carina trial --backend ur --config {}{out_arg}   (Ctrl-C here ends the rehearsal; it ends by itself after {:.0} s)",
         a.config.as_ref().unwrap_or(&cell).display(),
         a.seconds
     );
@@ -171,22 +180,30 @@ pub fn run(a: &RehearseArgs) -> anyhow::Result<()> {
     }
     rehearsal.stop();
     let report = rehearsal.wait()?;
+    let text = serde_json::to_string_pretty(&report)?;
     let path = a.out.join("rehearsal.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&report)?)
-        .with_context(|| path.display().to_string())?;
+    std::fs::write(&path, &text).with_context(|| path.display().to_string())?;
+    let mut written = path.display().to_string();
+    if let Some(dir) = &a.trial_out {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        let beside = dir.join("rehearsal.json");
+        std::fs::write(&beside, &text).with_context(|| beside.display().to_string())?;
+        written.push_str(&format!(" and {}", beside.display()));
+    }
     let o = &report.outcome;
     println!(
-        "rehearsal ended after {:.1} s simulated ({:.1} s wall): {} cuts, {} captures; ground truth: tumor removed {:.1} %, healthy removed {:.1} mm³, perforated {}, wall left at least {:.2} mm of {:.2} mm; {}",
+        "rehearsal ended after {:.1} s simulated ({:.1} s wall): {} cuts, {} captures; ground truth: tumor removed {:.1} % (paper-style {:.1} %), healthy removed {:.1} mm³, perforated {}, wall left at least {:.2} mm of {:.2} mm; {}",
         report.sim_time_s,
         report.wall_time_s,
         report.cautery_activations,
         report.captures,
         o.tumor_only_removed_pct,
+        o.tumor_volume_removed_pct,
         o.healthy_volume_removed_mm3,
         o.perforated,
         o.min_wall_thickness_mm,
         o.nominal_wall_thickness_mm,
-        path.display()
+        written
     );
     for r in &report.injections {
         println!(

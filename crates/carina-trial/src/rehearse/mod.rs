@@ -6,7 +6,10 @@
 //! arms, which servo to the controllers' commanded joints every physics step; the UR10e's
 //! cautery output keys the sim's generator; a capture is rendered from the sim's true state
 //! (at the UR5's actual pose) into the camera folder when the trigger command asks. The
-//! physics runs paced by the wall clock, as the robots would. A fault of the sim's arm (a
+//! physics runs paced by the wall clock, as the robots would, never ahead of it; the
+//! controllers' cycles are its steps (one clock for their programs, watchdogs and
+//! `timestamp`), and the host plays trajectories on that clock, so a physics step that runs
+//! late delays the cut instead of reshaping it. A fault of the sim's arm (a
 //! collision, a limit) is the controller's protective stop. Faults can be injected from this
 //! side ([`Injection`]); the rehearsal records when each happened and when the sim's cautery
 //! went off after it. At the end it writes the ground-truth outcome of the tissue.
@@ -111,6 +114,7 @@ impl Rehearsal {
                 dashboard_port,
                 script_port,
                 primary_port,
+                external_clock: true,
                 ..base
             })?)
         };

@@ -121,6 +121,9 @@ struct Book {
 
 const ARMS: [ArmId; 2] = [ArmId::Ur10e, ArmId::Ur5];
 
+/// Steps the physics may run back to back to make up for a late one (more is dropped).
+const MAX_CATCH_UP: u32 = 2;
+
 fn lock(m: &Mutex<SimCell>) -> MutexGuard<'_, SimCell> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -133,16 +136,20 @@ impl Runner {
             pending: self.injections.clone(),
             ..Book::default()
         };
-        let mut k: u64 = 0;
+        let period = Duration::from_secs_f64(dt);
+        let mut due = start;
         while !self.stop.load(Ordering::SeqCst) && start.elapsed() < self.bound {
-            // The physics keeps pace with the wall clock (it never runs ahead of it).
-            let due = start + Duration::from_secs_f64(k as f64 * dt);
+            // The physics keeps pace with the wall clock and never runs ahead of it. A step
+            // that ran late (a render, a loaded machine) is not caught up: a burst of steps
+            // would age the host's heartbeat by controller time it never had to send in.
             let now = Instant::now();
             if due > now {
                 std::thread::sleep(due - now);
+            } else if now - due > MAX_CATCH_UP * period {
+                due = now;
             }
-            self.tick(&mut book)?;
-            k += 1;
+            self.tick(&mut book, dt)?;
+            due += period;
             if self.trigger.exists() {
                 let _ = std::fs::remove_file(&self.trigger);
                 self.capture(&mut book)?;
@@ -169,9 +176,15 @@ impl Runner {
         })
     }
 
-    /// One physics step with the controllers' commands, and the sim's joints reported back.
-    fn tick(&self, book: &mut Book) -> Result<()> {
+    /// One controller cycle and one physics step of `dt_s` with the controllers' commands,
+    /// and the sim's joints reported back.
+    fn tick(&self, book: &mut Book, dt_s: f64) -> Result<()> {
         let [ur10e, ur5] = &*self.controllers;
+        // One clock: the controllers' programs, servo and `timestamp` advance with the
+        // physics, so a host that plays its trajectories on the controller's clock cuts the
+        // same path however the two processes are scheduled.
+        ur10e.step(dt_s);
+        ur5.step(dt_s);
         let (cmd10, outputs, trips) = ur10e.with_model(|m| (m.q, m.digital_out, m.watchdog_trips));
         let cmd5 = ur5.with_model(|m| m.q);
         let mut cell = lock(&self.cell);

@@ -132,10 +132,11 @@ pub fn run(scene_path: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let iou = &summary.detection_iou;
     let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.2}"));
     let headline = format!(
-        "{}: {:?}; {} cuts, tumor removed {:.1} %, healthy removed {:.1} mm³, perforated {}, lumen reopened {:.1} %, cut-surface RMSE {} mm; IoU trachea {} tumor {}; {} supervisor interventions; {:.0} s simulated in {:.1} s",
+        "{}: {:?}; {} cuts, tumor removed {:.1} % (paper-style {:.1} %), healthy removed {:.1} mm³, perforated {}, lumen reopened {:.1} %, cut-surface RMSE {} mm; IoU trachea {} tumor {}; {} supervisor interventions; {:.0} s simulated in {:.1} s",
         summary.scene,
         trial.report.ended,
         trial.report.cycles.len(),
+        o.tumor_only_removed_pct,
         o.tumor_volume_removed_pct,
         o.healthy_volume_removed_mm3,
         o.perforated,

@@ -59,6 +59,10 @@ pub struct FakeConfig {
     pub missing_fields: Vec<String>,
     /// Simulation step (s); the controller's 500 Hz.
     pub step_s: f64,
+    /// The controller's clock is kept by its owner, who calls [`FakeController::step`]
+    /// (a simulated cell whose physics steps are the controller's cycles); `false`: a
+    /// thread steps it every `step_s` of wall time.
+    pub external_clock: bool,
 }
 
 impl Default for FakeConfig {
@@ -82,6 +86,7 @@ impl Default for FakeConfig {
             },
             missing_fields: Vec::new(),
             step_s: 0.002,
+            external_clock: false,
         }
     }
 }
@@ -217,8 +222,10 @@ impl FakeController {
             next_session: AtomicU64::new(1),
         });
         let mut threads = Vec::new();
-        let c = Arc::clone(&ctl);
-        threads.push(std::thread::spawn(move || sessions::step_loop(c)));
+        if !ctl.cfg.external_clock {
+            let c = Arc::clone(&ctl);
+            threads.push(std::thread::spawn(move || sessions::step_loop(c)));
+        }
         for (l, kind) in [
             (lr, sessions::Kind::Rtde),
             (ld, sessions::Kind::Dashboard),
@@ -256,6 +263,13 @@ impl FakeController {
     /// Script endpoint.
     pub fn script_addr(&self) -> SocketAddr {
         self.script
+    }
+
+    /// Advances the controller by `dt_s`: its program (watchdog included), servo and clock
+    /// (`timestamp`). For a controller started with [`FakeConfig::external_clock`]; one
+    /// with its own stepping thread would run twice as fast.
+    pub fn step(&self, dt_s: f64) {
+        self.ctl.model().step(dt_s);
     }
 
     /// Runs `f` on the controller's model (read its state, or change it).

@@ -85,13 +85,19 @@ impl LinkConfig {
     }
 }
 
+/// How many command periods ahead a servo target lies (and how long `servoj` is given to
+/// reach it): the command stream tolerates one late command without the arm stopping.
+const SERVO_LEAD_PERIODS: f64 = 3.0;
+
 struct Shared {
     state: Option<RobotState>,
     last_rx: Instant,
     fault: Option<String>,
     program_expected: bool,
-    /// The motions the writer streams (started at host instants).
-    motions: MotionTracker<Instant>,
+    /// The motions the writer streams, each started at a controller time (the `timestamp`
+    /// of the newest state then, s): a trajectory is played on the controller's clock, so
+    /// host jitter neither bunches nor stretches its set-points.
+    motions: MotionTracker<f64>,
     seq: i32,
     cmd: Command,
     q_cmd: [f64; 6],
@@ -228,13 +234,23 @@ impl Inner {
     }
 
     fn advance_motion(&self, sh: &mut Shared, now: Instant) {
-        let period = self.cfg.command_period.as_secs_f64();
+        // Each servo target lies this far ahead on the controller's clock and is given as
+        // long to reach: a command that arrives a period late (host or network jitter, a
+        // controller cycle that does not divide the period) still finds the arm moving
+        // toward the previous one, instead of stopped on it and then jumping.
+        let period_s = self.cfg.command_period.as_secs_f64();
+        let lead_s = SERVO_LEAD_PERIODS * period_s;
         let Some(m) = sh.motions.running() else {
             return;
         };
-        let t = now.saturating_duration_since(m.start).as_secs_f64();
+        // The health check trips on a stale state before this runs, so the controller's
+        // clock is current to within the state timeout.
+        let Some(now_s) = sh.state.as_ref().map(|s| s.timestamp_s) else {
+            return;
+        };
+        let t = (now_s - m.start).max(0.0);
         let duration = m.trajectory.duration_s();
-        let Some(target) = m.trajectory.sample_positions(t + period) else {
+        let Some(target) = m.trajectory.sample_positions(t + lead_s) else {
             return;
         };
         let mut status = MotionStatus::Running {
@@ -275,7 +291,10 @@ impl Inner {
             for (c, q) in sh.q_cmd.iter_mut().zip(&target) {
                 *c = *q;
             }
-            sh.time_s = period;
+            // The target is for controller time `now_s + lead_s`; `now_s` is as old as the
+            // newest state packet, so the controller has that much less time to reach it.
+            let age_s = now.saturating_duration_since(sh.last_rx).as_secs_f64();
+            sh.time_s = (lead_s - age_s).max(period_s);
             Self::new_command(sh, Command::Servoj);
         } else {
             sh.cmd = Command::Idle;
@@ -598,13 +617,13 @@ impl Arm for UrRobot {
         if let Some(f) = &sh.fault {
             return Err(HalError::Fault(f.clone()));
         }
-        let q = sh
+        let (q, now_s) = sh
             .state
             .as_ref()
-            .map(|s| s.actual_q)
+            .map(|s| (s.actual_q, s.timestamp_s))
             .ok_or_else(|| HalError::Backend(format!("{}: no state yet", cfg.name)))?;
         check_start(&cfg.limits, trajectory, &q, cfg.start_tolerance_rad)?;
-        Ok(sh.motions.start(trajectory.clone(), Instant::now()))
+        Ok(sh.motions.start(trajectory.clone(), now_s))
     }
 
     fn motion_status(&self, id: MotionId) -> carina_hal::Result<MotionStatus> {

@@ -7,6 +7,11 @@
 //! runs and the control program plays. On any fault it switches the owned digital outputs
 //! low, commands `stopj`, marks the motion faulted and latches the fault: later motions are
 //! refused until a new connection is made. Both threads end when the robot is dropped.
+//!
+//! A trajectory is played on the controller's clock (RTDE `timestamp`), not the host's: the
+//! set-point for controller time `t` is the same however late the host's writer wakes, and
+//! a controller that falls behind (or a simulated one stepped slower than real time) is
+//! followed, not outrun.
 
 mod link;
 pub mod state;

@@ -1,0 +1,132 @@
+//! The host's servo stream against a controller whose cycle does not divide the host's
+//! command period (a rehearsal's 240 Hz physics against the 125 Hz stream): the arm moves at
+//! an even speed, never stopped on one target while the next is late, and a trajectory
+//! played on the controller's clock keeps its timing when that clock runs slower than the
+//! wall's.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use carina_core::{Trajectory, TrajectoryPoint};
+use carina_hal::{Arm, MotionStatus};
+use carina_ur::fake::{FakeConfig, FakeController};
+use common::*;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// A constant-speed move of the base joint by `delta` over `duration_s`.
+fn ramp(q0: &[f64], delta: f64, duration_s: f64) -> Trajectory {
+    let n = 50;
+    Trajectory {
+        points: (0..=n)
+            .map(|k| {
+                let a = k as f64 / n as f64;
+                let mut q = q0.to_vec();
+                q[0] += delta * a;
+                let mut v = vec![0.0; 6];
+                v[0] = delta / duration_s;
+                TrajectoryPoint {
+                    time_from_start_s: a * duration_s,
+                    positions_rad: q,
+                    velocities_rad_per_s: v,
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Steps `f` every `dt_s` of controller time, `slowdown` times slower than real time,
+/// recording the base joint's commanded position after each step, until `stop`.
+fn clock(
+    f: Arc<FakeController>,
+    dt_s: f64,
+    slowdown: f64,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<Vec<(f64, f64)>> {
+    std::thread::spawn(move || {
+        let period = Duration::from_secs_f64(dt_s * slowdown);
+        let mut due = Instant::now();
+        let mut out = Vec::new();
+        while !stop.load(Ordering::SeqCst) {
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+            due += period;
+            f.step(dt_s);
+            out.push(f.with_model(|m| (m.t_s, m.q[0])));
+        }
+        out
+    })
+}
+
+/// Runs a 2 s ramp of 0.1 rad on a controller stepped at 240 Hz, `slowdown` times slower
+/// than real time; returns the per-step speeds (rad/s of controller time) while it cruised,
+/// and the controller time the motion took.
+fn run(slowdown: f64) -> (Vec<f64>, f64) {
+    let f = Arc::new(fake_with(FakeConfig {
+        external_clock: true,
+        ..FakeConfig::default()
+    }));
+    let stop = Arc::new(AtomicBool::new(false));
+    let dt_s = 1.0 / 240.0;
+    let steps = clock(Arc::clone(&f), dt_s, slowdown, Arc::clone(&stop));
+    let r = robot(&f);
+    let q0 = r.joint_state().unwrap().positions_rad;
+    let (duration_s, delta) = (2.0, 0.1);
+    let t0 = f.with_model(|m| m.t_s);
+    let id = r.send_trajectory(&ramp(&q0, delta, duration_s)).unwrap();
+    let done = wait_until(Duration::from_secs_f64(10.0 * slowdown), || {
+        r.motion_status(id).unwrap() == MotionStatus::Succeeded
+    });
+    let t1 = f.with_model(|m| m.t_s);
+    drop(r);
+    stop.store(true, Ordering::SeqCst);
+    let track = steps.join().unwrap();
+    assert!(done, "the ramp did not finish");
+    // The cruise: from a quarter to three quarters of the way.
+    let (a, b) = (q0[0] + 0.25 * delta, q0[0] + 0.75 * delta);
+    let speeds = track
+        .windows(2)
+        .filter(|w| w[0].1 > a && w[1].1 < b)
+        .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0))
+        .collect();
+    (speeds, t1 - t0)
+}
+
+#[test]
+fn the_arm_moves_evenly_when_commands_and_controller_cycles_beat() {
+    let (speeds, _) = run(1.0);
+    assert!(speeds.len() > 200, "{} cruise steps", speeds.len());
+    let nominal = 0.1 / 2.0;
+    let min = speeds.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = speeds.iter().copied().fold(0.0, f64::max);
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    eprintln!(
+        "per-step base speed over {} steps: mean {mean:.4}, min {min:.4}, max {max:.4} rad/s \
+         (nominal {nominal})",
+        speeds.len()
+    );
+    assert!((mean - nominal).abs() < 0.02 * nominal, "mean {mean}");
+    // A target reached before the next arrives would read as a step at rest (speed 0) and
+    // then one at twice the speed.
+    assert!(
+        min > 0.25 * nominal && max < 1.75 * nominal,
+        "min {min}, max {max} rad/s"
+    );
+}
+
+#[test]
+fn a_trajectory_keeps_controller_time_when_the_controller_runs_slow() {
+    // Three times slower than real time: a host that played the ramp on its own clock
+    // would finish it in a third of the controller's time, at three times the speed.
+    let (speeds, took_s) = run(3.0);
+    let nominal = 0.1 / 2.0;
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    eprintln!(
+        "3x slow controller: the 2 s ramp took {took_s:.3} s of controller time, mean speed {mean:.4} rad/s"
+    );
+    assert!((mean - nominal).abs() < 0.05 * nominal, "mean {mean}");
+    assert!((2.0..2.6).contains(&took_s), "took {took_s} s");
+}
