@@ -21,20 +21,14 @@ fn root() -> PathBuf {
 }
 
 /// model_1 at ten times the paper's cut speed (a six-cut procedure in minutes of wall time,
-/// not a quarter of an hour) and without gripper tension (the twin cannot see a person's hand
-/// on the gripper; the rehearsal's cell file has none either), in `dir/scenes` next to a link
-/// to the repository's `urdf/`.
+/// not a quarter of an hour), in `dir/scenes` next to a link to the repository's `urdf/`.
 fn fast_scene(dir: &Path) -> PathBuf {
     std::fs::create_dir_all(dir.join("scenes")).unwrap();
     std::os::unix::fs::symlink(root().join("urdf"), dir.join("urdf")).unwrap();
     let text = std::fs::read_to_string(root().join("scenes/model_1.toml"))
         .unwrap()
-        .replace("speed_m_per_s = 0.002", "speed_m_per_s = 0.02")
-        .replace(
-            "surface_model = \"poly55\"",
-            "surface_model = \"poly55\"\ntension_per_cut_m = 0.0",
-        );
-    assert!(text.contains("speed_m_per_s = 0.02") && text.contains("tension_per_cut_m = 0.0"));
+        .replace("speed_m_per_s = 0.002", "speed_m_per_s = 0.02");
+    assert!(text.contains("speed_m_per_s = 0.02"));
     let p = dir.join("scenes/model_1_fast.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -145,10 +139,18 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
     let cuts = s["workflow"]["cuts"].as_u64().unwrap();
     // The ground truth lies beside the trial's report too, and is the rehearsal's.
     assert_eq!(json(&trial.join("rehearsal.json")), report);
-    // The cuts happened in the twin: an activation per cut, a capture per cycle, the tumor
-    // cut, the wall whole.
+    // The cuts happened in the twin: an activation per cut, a capture per cycle, the
+    // gripper's tension after each cut (the scene's 3 mm, moved by the served cell's gripper
+    // command), the tumor cut, the wall whole.
     assert_eq!(report["cautery_activations"], cuts, "{report}");
     assert!(report["captures"].as_u64().unwrap() >= cuts, "{report}");
+    let pulls = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["what"].as_str().unwrap().starts_with("gripper stage"))
+        .count() as u64;
+    assert_eq!(pulls, cuts, "{report}");
     let o = &report["outcome"];
     assert_eq!(o["perforated"], false, "{report}");
     let rehearsed = o["tumor_volume_removed_pct"].as_f64().unwrap();

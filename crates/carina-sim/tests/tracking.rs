@@ -156,3 +156,60 @@ fn a_1_mm_calibration_error_moves_the_tip_1_mm_in_its_direction() {
     assert!((miss.norm() - 1e-3).abs() < 1e-4, "{miss:?}");
     assert!((miss - expected).norm() < 1e-4, "{miss:?} vs {expected:?}");
 }
+
+/// Tip positions, one per step, of the UR10e following `traj`: as a trajectory, or servoed
+/// every step to its next sample with (or without) the sample's velocity as feed-forward.
+fn follow(scene: &Scene, traj: &carina_core::Trajectory, servo: Option<bool>) -> Vec<Point3<f64>> {
+    let mut cell = SimCell::from_scene(scene).unwrap();
+    cell.step_n(24).unwrap();
+    cell.record_tip_track(true);
+    let dt = cell.dt_s();
+    let n = (traj.duration_s() / dt).ceil() as u64 + 24;
+    match servo {
+        None => {
+            cell.send_trajectory(ArmId::Ur10e, traj).unwrap();
+            cell.step_n(n).unwrap();
+        }
+        Some(feed_forward) => {
+            for k in 1..=n {
+                let (q, qd) = traj.sample_state(k as f64 * dt).unwrap();
+                let qd = if feed_forward { qd } else { vec![0.0; 6] };
+                cell.servo(ArmId::Ur10e, &q, &qd).unwrap();
+                cell.step().unwrap();
+            }
+        }
+    }
+    cell.tip_track().iter().map(|(_, p)| *p).collect()
+}
+
+#[test]
+fn a_servoed_arm_with_velocity_feed_forward_follows_as_a_trajectory_does() {
+    let scene = common::scene("model_1");
+    let mut cell = SimCell::from_scene(&scene).unwrap();
+    cell.step_n(24).unwrap();
+    let kin = cell.kinematics(ArmId::Ur10e).clone();
+    let q0 = q6(cell.actual_q(ArmId::Ur10e));
+    let start = kin.fk(&q0);
+    let d_base = cell
+        .world_from_base(ArmId::Ur10e)
+        .inverse_transform_vector(&(Vector3::y() * 0.010));
+    let end = Translation3::from(d_base) * start;
+    let traj = cartesian_line(&kin, &start, &end, &q0, &CartesianLineSpec::default()).unwrap();
+    let reference = follow(&scene, &traj, None);
+    let worst = |track: &[Point3<f64>]| {
+        track
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max)
+    };
+    let with_ff = worst(&follow(&scene, &traj, Some(true)));
+    let without = worst(&follow(&scene, &traj, Some(false)));
+    eprintln!(
+        "servoed tip vs trajectory tip, worst over the move: {:.4} mm with velocity feed-forward, {:.4} mm without",
+        with_ff * 1e3,
+        without * 1e3
+    );
+    assert!(with_ff < 0.01e-3, "{with_ff} m");
+    assert!(with_ff < without, "{with_ff} vs {without} m");
+}

@@ -1,6 +1,7 @@
 //! An [`RgbdCamera`] over capture files (layout in the crate docs): a folder watcher, with an
 //! optional command that triggers each capture.
 
+use crate::command::CommandFailure;
 use crate::{Result, UrError};
 pub use carina_core::io::capture::{CapturePaths, PoseJson};
 use carina_core::io::capture::{CaptureReadOptions, read_capture_with};
@@ -118,36 +119,17 @@ impl CaptureCamera {
     }
 
     fn trigger(&self) -> Result<()> {
-        let Some((prog, args)) = self.command.split_first() else {
-            return Ok(());
-        };
         let d = self.dir.to_string_lossy();
-        let mut child = std::process::Command::new(prog)
-            .args(args.iter().map(|a| a.replace("{dir}", &d)))
-            .spawn()
-            .map_err(|e| cap_err(Path::new(prog), format!("cannot run capture command: {e}")))?;
-        let deadline = Instant::now() + self.timeout;
-        loop {
-            match child.try_wait() {
-                Ok(Some(st)) if st.success() => return Ok(()),
-                Ok(Some(st)) => {
-                    return Err(cap_err(
-                        Path::new(prog),
-                        format!("capture command failed: {st}"),
-                    ));
-                }
-                Ok(None) if Instant::now() > deadline => {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    return Err(UrError::Timeout(format!(
-                        "capture command `{prog}` ran past {:?}",
-                        self.timeout
-                    )));
-                }
-                Ok(None) => std::thread::sleep(Duration::from_millis(20)),
-                Err(e) => return Err(cap_err(Path::new(prog), format!("capture command: {e}"))),
+        crate::command::run(&self.command, &[("dir", &d)], self.timeout).map_err(|f| {
+            let prog = self.command.first().map_or("", String::as_str);
+            match f {
+                CommandFailure::TimedOut => UrError::Timeout(format!(
+                    "capture command `{prog}` ran past {:?}",
+                    self.timeout
+                )),
+                f => cap_err(Path::new(prog), format!("capture command {f}")),
             }
-        }
+        })
     }
 
     /// The file whose arrival marks a capture complete (written last by the exporter): the

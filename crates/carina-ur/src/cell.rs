@@ -4,6 +4,7 @@
 use crate::camera::CaptureCamera;
 use crate::config::{CellConfig, ControllerConfig, GripperConfig};
 use crate::digital_out::{DigitalOutputGripper, ManualGripper, UrCautery};
+use crate::gripper::CommandGripper;
 use crate::robot::{KinematicsReport, LinkConfig, RobotReport, UrRobot, inspect, read_state};
 use crate::{Result, UrError};
 use carina_core::{ForwardKinematics, JointLimits, Pose};
@@ -155,6 +156,15 @@ impl UrCell {
             GripperConfig::DigitalOutput { output, stroke_m } => Box::new(
                 DigitalOutputGripper::new(Arc::clone(&ur10e), *output, *stroke_m),
             ),
+            GripperConfig::Command {
+                command,
+                max_retraction_m,
+                timeout_s,
+            } => Box::new(CommandGripper::new(
+                command.clone(),
+                *max_retraction_m,
+                Duration::from_secs_f64(*timeout_s),
+            )),
         };
         let mut camera = CaptureCamera::new(
             &cfg.camera.dir,

@@ -48,12 +48,14 @@
 pub mod calibration;
 pub mod camera;
 pub mod cell;
+pub mod command;
 pub mod config;
 pub mod dashboard;
 pub mod digital_out;
 pub mod error;
 #[cfg(feature = "fake")]
 pub mod fake;
+pub mod gripper;
 pub mod primary;
 pub mod robot;
 pub mod rtde;

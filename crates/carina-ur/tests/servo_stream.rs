@@ -112,7 +112,7 @@ fn the_arm_moves_evenly_when_commands_and_controller_cycles_beat() {
     // A target reached before the next arrives would read as a step at rest (speed 0) and
     // then one at twice the speed.
     assert!(
-        min > 0.25 * nominal && max < 1.75 * nominal,
+        min > 0.5 * nominal && max < 1.5 * nominal,
         "min {min}, max {max} rad/s"
     );
 }
@@ -128,5 +128,5 @@ fn a_trajectory_keeps_controller_time_when_the_controller_runs_slow() {
         "3x slow controller: the 2 s ramp took {took_s:.3} s of controller time, mean speed {mean:.4} rad/s"
     );
     assert!((mean - nominal).abs() < 0.05 * nominal, "mean {mean}");
-    assert!((2.0..2.6).contains(&took_s), "took {took_s} s");
+    assert!((1.99..2.6).contains(&took_s), "took {took_s} s");
 }

@@ -21,6 +21,9 @@ pub struct ArmMotion {
     pub motions: MotionTracker<u64>,
     /// Hold position when no motion runs.
     pub hold_q: Vec<f64>,
+    /// The hold's velocity feed-forward: zero at rest, a servo command's velocity while
+    /// servoing ([`crate::SimCell::servo`]).
+    pub hold_qd: Vec<f64>,
     /// Active fault, if any (the arm holds still and refuses motions until cleared).
     pub fault: Option<String>,
 }
@@ -30,6 +33,7 @@ impl ArmMotion {
     pub fn new(q: Vec<f64>) -> Self {
         Self {
             motions: MotionTracker::new(),
+            hold_qd: vec![0.0; q.len()],
             hold_q: q,
             fault: None,
         }
@@ -48,7 +52,7 @@ impl ArmMotion {
     /// Stops the running motion (holding `q_now`); idempotent.
     pub fn stop(&mut self, q_now: &[f64]) {
         if self.motions.end(MotionStatus::Stopped) {
-            self.hold_q = q_now.to_vec();
+            self.hold(q_now);
         }
     }
 
@@ -56,7 +60,7 @@ impl ArmMotion {
     pub fn fault(&mut self, reason: &str, q_now: &[f64]) {
         if self.fault.is_none() {
             self.fault = Some(reason.to_string());
-            self.hold_q = q_now.to_vec();
+            self.hold(q_now);
         }
         self.motions.end(MotionStatus::Faulted {
             reason: reason.to_string(),
@@ -75,8 +79,13 @@ impl ArmMotion {
             let t = (step.saturating_sub(m.start)) as f64 * dt_s;
             return sample(&m.trajectory, t);
         }
-        let n = self.hold_q.len();
-        (self.hold_q.clone(), vec![0.0; n])
+        (self.hold_q.clone(), self.hold_qd.clone())
+    }
+
+    /// Holds still at `q`.
+    pub fn hold(&mut self, q: &[f64]) {
+        self.hold_q = q.to_vec();
+        self.hold_qd = vec![0.0; q.len()];
     }
 
     /// Updates the running motion's status after a step ending at `step`, given the actual
@@ -100,7 +109,8 @@ impl ArmMotion {
             .fold(0.0, f64::max);
         if err <= SETTLE_TOLERANCE_RAD {
             m.status = MotionStatus::Succeeded;
-            self.hold_q = last.positions_rad.clone();
+            let q = last.positions_rad.clone();
+            self.hold(&q);
             None
         } else if t > duration + SETTLE_TIMEOUT_S {
             Some(format!(

@@ -284,17 +284,30 @@ impl SimCell {
             .ok_or(HalError::UnknownMotion(motion))
     }
 
-    /// Servo mode, as a controller's `servoj`: from the next step on the arm's set-point is
-    /// `q_rad` (a running motion ends `Stopped`). Refused while the arm is faulted, for the
-    /// wrong number of joints, or outside the joint limits.
-    pub fn servo(&mut self, id: ArmId, q_rad: &[f64]) -> carina_hal::Result<()> {
+    /// Servo mode, as a controller's joint servo: from the next step on the arm's set-point
+    /// is `q_rad` with the velocity feed-forward `qd_rad_per_s` (the commanded velocity; a
+    /// running motion ends `Stopped`). Refused while the arm is faulted, for the wrong number
+    /// of joints, a non-finite velocity, or a position outside the joint limits.
+    pub fn servo(
+        &mut self,
+        id: ArmId,
+        q_rad: &[f64],
+        qd_rad_per_s: &[f64],
+    ) -> carina_hal::Result<()> {
         let arm = self.arm_mut(id);
-        if q_rad.len() != arm.limits.dof() {
+        let dof = arm.limits.dof();
+        if q_rad.len() != dof || qd_rad_per_s.len() != dof {
             return Err(HalError::InvalidCommand(format!(
-                "{}: servo set-point has {} joints, the arm {}",
+                "{}: servo set-point has {} joints and {} velocities, the arm {dof} joints",
                 id.name(),
                 q_rad.len(),
-                arm.limits.dof()
+                qd_rad_per_s.len(),
+            )));
+        }
+        if qd_rad_per_s.iter().any(|v| !v.is_finite()) {
+            return Err(HalError::InvalidCommand(format!(
+                "{}: servo velocity feed-forward is not finite",
+                id.name()
             )));
         }
         if let Some(f) = &arm.motion.fault {
@@ -309,6 +322,7 @@ impl SimCell {
         }
         arm.motion.stop(q_rad);
         arm.motion.hold_q = q_rad.to_vec();
+        arm.motion.hold_qd = qd_rad_per_s.to_vec();
         Ok(())
     }
 
@@ -317,6 +331,8 @@ impl SimCell {
         let arm = self.arm_mut(id);
         let q = arm.q.clone();
         arm.motion.stop(&q);
+        // A servoing arm (no motion to end) stops its velocity feed-forward too.
+        arm.motion.hold(&q);
     }
 
     /// Sets the cautery power (W); refused (unchanged) outside `[0, max_power_w]`, and any

@@ -36,6 +36,9 @@ pub struct CellFileParts<'a> {
     pub camera_dir: &'a Path,
     /// The file the trigger command creates (the rehearsal renders a capture when it appears).
     pub trigger_file: &'a Path,
+    /// The file the gripper command writes the stage's new position into (the rehearsal
+    /// moves the sim's gripper there and removes it; a refusal leaves [`gripper_error_file`]).
+    pub gripper_request: &'a Path,
     /// The UR10e digital output that keys the cautery.
     pub cautery_output: u8,
     /// The gripper's travel (m).
@@ -46,6 +49,31 @@ pub struct CellFileParts<'a> {
     pub world_from_gripper_base: Pose,
     /// Where the jaws hold the tumor (trachea-frame x of the grip point, m), as measured.
     pub grip_x_m: f64,
+}
+
+/// Where the rehearsal leaves its reason when it refuses a gripper move.
+pub fn gripper_error_file(request: &Path) -> std::path::PathBuf {
+    let mut name = request.file_name().unwrap_or_default().to_os_string();
+    name.push(".error");
+    request.with_file_name(name)
+}
+
+/// The gripper command of the served cell file: `sh` writes the new position into
+/// `request` (atomically, by rename), waits until the rehearsal has removed it, and fails
+/// with the rehearsal's reason if it left one.
+fn gripper_command(request: &Path) -> Vec<String> {
+    let f = request.display();
+    let e = gripper_error_file(request);
+    let e = e.display();
+    let script = format!(
+        "printf '%s' \"$1\" > '{f}.tmp' && mv '{f}.tmp' '{f}' && \
+         while [ -e '{f}' ]; do sleep 0.01; done; \
+         if [ -e '{e}' ]; then cat '{e}' >&2; rm -f '{e}'; exit 1; fi"
+    );
+    ["sh", "-c", &script, "rehearsal-gripper", "{retraction_m}"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
 }
 
 fn pose(p: &Pose) -> String {
@@ -118,10 +146,13 @@ pub fn cell_toml(p: &CellFileParts<'_>) -> Result<String, toml::ser::Error> {
         "\n[outputs]\ncautery = {{ kind = \"standard\", index = {} }}\n\n",
         p.cautery_output
     );
-    // The twin cannot see a person's hand on the gripper: the rehearsal runs without tension.
+    // The twin cannot see a person's hand on a manual gripper: its stage is one an external
+    // command moves, here a script that hands the position to the rehearsal and waits until
+    // the sim's gripper stands there (or says why not).
     let _ = write!(
         out,
-        "[gripper]\nmode = \"manual\"\nmax_retraction_m = {:?}\n\n",
+        "[gripper]\nmode = \"command\"\ncommand = {:?}\nmax_retraction_m = {:?}\ntimeout_s = 10.0\n\n",
+        gripper_command(p.gripper_request),
         p.gripper_travel_m
     );
     let trigger = vec![
@@ -136,10 +167,8 @@ pub fn cell_toml(p: &CellFileParts<'_>) -> Result<String, toml::ser::Error> {
         trigger,
         pose(&c.ur5_flange_from_camera)
     );
-    let mut planner = s.planner.clone();
-    planner.tension_per_cut_m = 0.0;
     out += "[planner]\n";
-    out += &toml::to_string(&planner)?;
+    out += &toml::to_string(&s.planner)?;
     let mut supervisor = s.supervisor;
     supervisor.policy = SupervisorPolicy::Interactive;
     out += "\n[supervisor]\n";
@@ -161,4 +190,50 @@ pub fn cell_toml(p: &CellFileParts<'_>) -> Result<String, toml::ser::Error> {
         pose(&p.world_from_gripper_base),
     );
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use carina_ur::command::{CommandFailure, run};
+    use std::time::Duration;
+
+    /// Runs the served gripper command for `to_m` while this thread plays the rehearsal's
+    /// side: waits for the request, checks it, answers with `refusal` (or success).
+    fn exchange(to_m: f64, refusal: Option<&str>) -> Result<(), CommandFailure> {
+        let d = tempfile::tempdir().unwrap();
+        let request = d.path().join(".rehearse-gripper");
+        let argv = gripper_command(&request);
+        let value = format!("{to_m:?}");
+        let cmd = std::thread::spawn(move || {
+            run(&argv, &[("retraction_m", &value)], Duration::from_secs(10))
+        });
+        let mut waited = 0;
+        while !request.exists() {
+            std::thread::sleep(Duration::from_millis(5));
+            waited += 1;
+            assert!(waited < 1000, "no request written");
+        }
+        let asked: f64 = std::fs::read_to_string(&request).unwrap().parse().unwrap();
+        assert_eq!(asked, to_m);
+        // The command waits for the rehearsal.
+        std::thread::sleep(Duration::from_millis(50));
+        assert!(!cmd.is_finished());
+        if let Some(why) = refusal {
+            std::fs::write(gripper_error_file(&request), why).unwrap();
+        }
+        std::fs::remove_file(&request).unwrap();
+        let r = cmd.join().unwrap();
+        assert!(!gripper_error_file(&request).exists());
+        r
+    }
+
+    #[test]
+    fn the_gripper_command_hands_the_position_over_and_reports_a_refusal() {
+        assert_eq!(exchange(0.003, None), Ok(()));
+        match exchange(0.021, Some("retraction past the 20 mm travel")) {
+            Err(CommandFailure::Failed(m)) => assert!(m.contains("past the 20 mm travel"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
 }

@@ -61,6 +61,9 @@ pub const CAUTERY_OUTPUT: u8 = 0;
 /// The file the cell's trigger command touches.
 pub const TRIGGER_FILE: &str = ".rehearse-trigger";
 
+/// The file the cell's gripper command writes the stage's new position into.
+pub const GRIPPER_FILE: &str = ".rehearse-gripper";
+
 /// A running rehearsal.
 pub struct Rehearsal {
     cell_toml: String,
@@ -123,6 +126,7 @@ impl Rehearsal {
         let camera_dir =
             std::fs::canonicalize(&opts.camera_dir).unwrap_or_else(|_| opts.camera_dir.clone());
         let trigger = camera_dir.join(TRIGGER_FILE);
+        let gripper_request = camera_dir.join(GRIPPER_FILE);
         let text = cell_toml(&CellFileParts {
             scene,
             calibration: &calibration,
@@ -130,6 +134,7 @@ impl Rehearsal {
             ur5: endpoints(&ur5),
             camera_dir: &camera_dir,
             trigger_file: &trigger,
+            gripper_request: &gripper_request,
             cautery_output: CAUTERY_OUTPUT,
             gripper_travel_m: cell.gripper_travel_m(),
             timeout_ms: opts.timeout_ms,
@@ -146,6 +151,7 @@ impl Rehearsal {
             bound: Duration::from_secs_f64(opts.bound_s),
             camera_dir,
             trigger,
+            gripper_request,
             render_threads: opts.render_threads.max(1),
             injections: opts.injections.clone(),
             offset_m: scene.planner.offset_m,

@@ -99,6 +99,7 @@ pub(super) struct Runner {
     pub bound: Duration,
     pub camera_dir: PathBuf,
     pub trigger: PathBuf,
+    pub gripper_request: PathBuf,
     pub render_threads: usize,
     pub injections: Vec<Injection>,
     pub offset_m: f64,
@@ -154,6 +155,9 @@ impl Runner {
                 let _ = std::fs::remove_file(&self.trigger);
                 self.capture(&mut book)?;
             }
+            if self.gripper_request.exists() {
+                self.move_gripper(&mut book);
+            }
         }
         let cell = lock(&self.cell);
         let outcome = cell.tissue().summary(&CutGoal {
@@ -185,13 +189,16 @@ impl Runner {
         // same path however the two processes are scheduled.
         ur10e.step(dt_s);
         ur5.step(dt_s);
-        let (cmd10, outputs, trips) = ur10e.with_model(|m| (m.q, m.digital_out, m.watchdog_trips));
-        let cmd5 = ur5.with_model(|m| m.q);
+        // The controllers' commanded joints and velocities: the drives' position reference
+        // and velocity feed-forward.
+        let (cmd10, outputs, trips) =
+            ur10e.with_model(|m| ((m.q, m.qd), m.digital_out, m.watchdog_trips));
+        let cmd5 = ur5.with_model(|m| (m.q, m.qd));
         let mut cell = lock(&self.cell);
         let t = cell.time_s();
         for (i, (id, cmd)) in ARMS.iter().zip([cmd10, cmd5]).enumerate() {
             if cell.fault(*id).is_none()
-                && let Err(e) = cell.servo(*id, &cmd)
+                && let Err(e) = cell.servo(*id, &cmd.0, &cmd.1)
                 && !book.faulted[i]
             {
                 book.event(t, format!("{}: servo set-point refused: {e}", id.name()));
@@ -291,6 +298,41 @@ impl Runner {
                 ur10e_speed_after_0_5_s_rad_per_s: None,
             });
         }
+    }
+
+    /// Moves the sim's gripper stage to the position the cell's gripper command asked for,
+    /// then removes the request (what the command waits for); a refusal is written for the
+    /// command to report.
+    fn move_gripper(&self, book: &mut Book) {
+        let mut cell = lock(&self.cell);
+        let t = cell.time_s();
+        let moved = std::fs::read_to_string(&self.gripper_request)
+            .map_err(|e| format!("reading {}: {e}", self.gripper_request.display()))
+            .and_then(|text| {
+                let target: f64 = text
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("`{}` is not a stage position in m", text.trim()))?;
+                let from = cell.gripper_retraction_m();
+                cell.retract_gripper(target - from)
+                    .map(|()| (from, target))
+                    .map_err(|e| e.to_string())
+            });
+        drop(cell);
+        match moved {
+            Ok((from, to)) => book.event(
+                t,
+                format!("gripper stage {:.2} → {:.2} mm", from * 1e3, to * 1e3),
+            ),
+            Err(why) => {
+                book.event(t, format!("gripper move refused: {why}"));
+                let _ = std::fs::write(
+                    super::cell_file::gripper_error_file(&self.gripper_request),
+                    &why,
+                );
+            }
+        }
+        let _ = std::fs::remove_file(&self.gripper_request);
     }
 
     /// Renders a capture from the sim's true state into the camera folder (unless the camera

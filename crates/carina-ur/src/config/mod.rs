@@ -12,7 +12,7 @@
 //! | `[safety]` | watchdog, state timeout, joint/tool/cut speed caps, workspace box ([`SafetyConfig`]) |
 //! | `[cautery]` | the scene's [`CauteryConfig`]; `power_w` must be the power set on the generator's panel (> 0), `speed_m_per_s` at most `safety.max_cut_speed_m_per_s` |
 //! | `[outputs]` | the controller digital outputs the host drives: `cautery = { kind = "standard", index = 0 }` keys the generator ([`OutputsConfig`]) |
-//! | `[gripper]` | `mode = "manual"` (a person, prompted) or `"digital_output"` (an actuator on its own output) ([`GripperConfig`]) |
+//! | `[gripper]` | `mode = "manual"` (a person, prompted), `"digital_output"` (an actuator on its own output) or `"command"` (a stage an external program moves: `command` with `{retraction_m}`, `max_retraction_m`, `timeout_s`) ([`GripperConfig`]) |
 //! | `[camera]` | the capture folder, trigger command, timeout, scale, optional hand-eye pose ([`CaptureConfig`]) |
 //! | `[planner]` | as in a scene (cuts, offset, pitch, surface model, `tension_per_cut_m`); paper defaults when left out |
 //! | `[supervisor]` | as in a scene, but `policy` must be `"interactive"`; left out: interactive with the paper's thresholds |
@@ -173,6 +173,17 @@ pub enum GripperConfig {
         output: DigitalOutput,
         /// The actuator's stroke (m).
         stroke_m: f64,
+    },
+    /// A stage moved by an external program (a motorised stage's command-line tool):
+    /// every retraction runs `command` (argv) with `{retraction_m}` replaced by the stage's
+    /// new position (m from the initial grip); it exits 0 once the stage stands there.
+    Command {
+        /// The program and its arguments.
+        command: Vec<String>,
+        /// Travel range (m).
+        max_retraction_m: f64,
+        /// How long one move may take (s).
+        timeout_s: f64,
     },
 }
 

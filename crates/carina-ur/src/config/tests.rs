@@ -132,6 +132,21 @@ fn bad_values_are_named() {
             "grip_x_m = 0.011\ngripper_pose = { xyz_m = [0.04, 0.0, 0.0] }",
             "procedure.gripper_urdf",
         ),
+        (
+            "mode = \"manual\"\nmax_retraction_m = 0.03",
+            "mode = \"command\"\ncommand = [\"stage\", \"--to\"]\nmax_retraction_m = 0.03\ntimeout_s = 5.0",
+            "gripper.command",
+        ),
+        (
+            "mode = \"manual\"\nmax_retraction_m = 0.03",
+            "mode = \"command\"\ncommand = []\nmax_retraction_m = 0.03\ntimeout_s = 5.0",
+            "gripper.command",
+        ),
+        (
+            "mode = \"manual\"\nmax_retraction_m = 0.03",
+            "mode = \"command\"\ncommand = [\"stage\", \"{retraction_m}\"]\nmax_retraction_m = 0.03\ntimeout_s = 0.0",
+            "gripper.timeout_s",
+        ),
     ];
     for (from, to, field) in cases {
         let text = EXAMPLE.replace(from, to);
@@ -140,4 +155,21 @@ fn bad_values_are_named() {
         assert!(e.contains(&format!("field `{field}`")), "{to}: {e}");
         assert!(e.starts_with("cell.toml: "), "{e}");
     }
+}
+
+#[test]
+fn a_command_gripper_parses() {
+    let text = EXAMPLE.replace(
+        "mode = \"manual\"\nmax_retraction_m = 0.03",
+        "mode = \"command\"\ncommand = [\"stage\", \"--to\", \"{retraction_m}\"]\nmax_retraction_m = 0.03\ntimeout_s = 5.0",
+    );
+    let c = parse(&text).unwrap();
+    assert_eq!(
+        c.gripper,
+        GripperConfig::Command {
+            command: vec!["stage".into(), "--to".into(), "{retraction_m}".into()],
+            max_retraction_m: 0.03,
+            timeout_s: 5.0
+        }
+    );
 }

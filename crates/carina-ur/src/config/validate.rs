@@ -91,7 +91,7 @@ impl CellConfig {
                 "gripper.output.index",
                 match &self.gripper {
                     GripperConfig::DigitalOutput { output, .. } => Some(*output),
-                    GripperConfig::Manual { .. } => None,
+                    GripperConfig::Manual { .. } | GripperConfig::Command { .. } => None,
                 },
             ),
         ];
@@ -120,6 +120,33 @@ impl CellConfig {
             GripperConfig::Manual { max_retraction_m } => {
                 if !(max_retraction_m.is_finite() && *max_retraction_m > 0.0) {
                     return Err(err("gripper.max_retraction_m", "must be > 0".into()));
+                }
+            }
+            GripperConfig::Command {
+                command,
+                max_retraction_m,
+                timeout_s,
+            } => {
+                if command.first().is_none_or(|p| p.trim().is_empty()) {
+                    return Err(err(
+                        "gripper.command",
+                        "must name the program that moves the stage".into(),
+                    ));
+                }
+                if !command.iter().any(|a| a.contains("{retraction_m}")) {
+                    return Err(err(
+                        "gripper.command",
+                        "must pass the new position: no argument holds {retraction_m}".into(),
+                    ));
+                }
+                if !(max_retraction_m.is_finite() && *max_retraction_m > 0.0) {
+                    return Err(err("gripper.max_retraction_m", "must be > 0".into()));
+                }
+                if !(timeout_s.is_finite() && *timeout_s > 0.0) {
+                    return Err(err(
+                        "gripper.timeout_s",
+                        format!("must be > 0, got {timeout_s}"),
+                    ));
                 }
             }
         }

@@ -16,7 +16,7 @@ use carina_hal::motion::MotionTracker;
 use carina_hal::{Arm, HalError, MotionId, MotionStatus};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -92,11 +92,18 @@ const SERVO_LEAD_PERIODS: f64 = 3.0;
 struct Shared {
     state: Option<RobotState>,
     last_rx: Instant,
+    /// The newest controller time (`timestamp`, s).
+    clock: Option<f64>,
+    /// The controller time the current servo target was computed at: one target per
+    /// controller cycle, however often the writer ticks.
+    servo_at_s: Option<f64>,
+    /// How many controller times have been seen (the writer waits for the next).
+    clock_count: u64,
     fault: Option<String>,
     program_expected: bool,
-    /// The motions the writer streams, each started at a controller time (the `timestamp`
-    /// of the newest state then, s): a trajectory is played on the controller's clock, so
-    /// host jitter neither bunches nor stretches its set-points.
+    /// The motions the writer streams, each started at a controller time
+    /// ([`Shared::controller_now_s`] then, s): a trajectory is played on the controller's
+    /// clock, so host jitter neither bunches nor stretches its set-points.
     motions: MotionTracker<f64>,
     seq: i32,
     cmd: Command,
@@ -110,10 +117,19 @@ struct Shared {
     writer_dead: bool,
 }
 
+impl Shared {
+    /// The controller's time (s): the newest `timestamp` received.
+    fn controller_now_s(&self) -> Option<f64> {
+        self.clock
+    }
+}
+
 struct Inner {
     cfg: LinkConfig,
     recipe_in: Recipe,
     shared: Mutex<Shared>,
+    /// Signalled when a state packet brings a new controller time (the writer answers it).
+    new_time: Condvar,
     stop: AtomicBool,
 }
 
@@ -227,13 +243,13 @@ impl Inner {
             self.trip(&mut sh, reason);
         }
         if sh.fault.is_none() {
-            self.advance_motion(&mut sh, now);
+            self.advance_motion(&mut sh);
         }
         sh.heartbeat = sh.heartbeat.wrapping_add(1);
         self.send(&mut sh);
     }
 
-    fn advance_motion(&self, sh: &mut Shared, now: Instant) {
+    fn advance_motion(&self, sh: &mut Shared) {
         // Each servo target lies this far ahead on the controller's clock and is given as
         // long to reach: a command that arrives a period late (host or network jitter, a
         // controller cycle that does not divide the period) still finds the arm moving
@@ -243,9 +259,7 @@ impl Inner {
         let Some(m) = sh.motions.running() else {
             return;
         };
-        // The health check trips on a stale state before this runs, so the controller's
-        // clock is current to within the state timeout.
-        let Some(now_s) = sh.state.as_ref().map(|s| s.timestamp_s) else {
+        let Some(now_s) = sh.controller_now_s() else {
             return;
         };
         let t = (now_s - m.start).max(0.0);
@@ -288,14 +302,17 @@ impl Inner {
         if faulted {
             Self::new_command(sh, Command::Stopj);
         } else if !terminal {
-            for (c, q) in sh.q_cmd.iter_mut().zip(&target) {
-                *c = *q;
+            // A writer tick without a new controller time (a late packet) re-sends the
+            // packet as it was: a fresh command for the same target would restart its
+            // `servoj` time and slow the arm.
+            if sh.servo_at_s != Some(now_s) {
+                sh.servo_at_s = Some(now_s);
+                for (c, q) in sh.q_cmd.iter_mut().zip(&target) {
+                    *c = *q;
+                }
+                sh.time_s = lead_s;
+                Self::new_command(sh, Command::Servoj);
             }
-            // The target is for controller time `now_s + lead_s`; `now_s` is as old as the
-            // newest state packet, so the controller has that much less time to reach it.
-            let age_s = now.saturating_duration_since(sh.last_rx).as_secs_f64();
-            sh.time_s = (lead_s - age_s).max(period_s);
-            Self::new_command(sh, Command::Servoj);
         } else {
             sh.cmd = Command::Idle;
         }
@@ -314,8 +331,14 @@ impl Inner {
                             return Err(UrError::Protocol("non-finite joint state".into()));
                         }
                         let mut sh = lock(&self.shared);
+                        let now = Instant::now();
+                        if sh.clock != Some(s.timestamp_s) {
+                            sh.clock = Some(s.timestamp_s);
+                            sh.clock_count += 1;
+                            self.new_time.notify_all();
+                        }
                         sh.state = Some(s);
-                        sh.last_rx = Instant::now();
+                        sh.last_rx = now;
                     }
                 }
                 reader.fill(&mut stream, &what).map(|_| ())
@@ -330,16 +353,28 @@ impl Inner {
         }
     }
 
+    /// Ticks once per new controller time, as soon as its state packet arrives (a servo
+    /// target computed at the start of the controller's cycle, not some way into it), and at
+    /// least every `command_period` (heartbeat and health checks while packets are late).
     fn writer_loop(self: Arc<Self>) {
+        let mut seen = lock(&self.shared).clock_count;
         let mut next = Instant::now();
         while !self.stop.load(Ordering::Relaxed) {
             self.tick();
             next += self.cfg.command_period;
             let now = Instant::now();
-            if next > now {
-                std::thread::sleep(next - now);
-            } else {
+            if next <= now {
                 next = now;
+                continue;
+            }
+            let sh = lock(&self.shared);
+            let (sh, _) = self
+                .new_time
+                .wait_timeout_while(sh, next - now, |sh| sh.clock_count == seen)
+                .unwrap_or_else(|e| e.into_inner());
+            if sh.clock_count != seen {
+                seen = sh.clock_count;
+                next = Instant::now();
             }
         }
     }
@@ -405,6 +440,9 @@ impl UrRobot {
             recipe_in,
             shared: Mutex::new(Shared {
                 q_cmd: first.actual_q,
+                clock: Some(first.timestamp_s),
+                servo_at_s: None,
+                clock_count: 0,
                 state: Some(first),
                 last_rx: Instant::now(),
                 fault: None,
@@ -419,6 +457,7 @@ impl UrRobot {
                 writer,
                 writer_dead: false,
             }),
+            new_time: Condvar::new(),
             stop: AtomicBool::new(false),
             cfg,
         });
@@ -617,12 +656,16 @@ impl Arm for UrRobot {
         if let Some(f) = &sh.fault {
             return Err(HalError::Fault(f.clone()));
         }
-        let (q, now_s) = sh
+        let q = sh
             .state
             .as_ref()
-            .map(|s| (s.actual_q, s.timestamp_s))
+            .map(|s| s.actual_q)
             .ok_or_else(|| HalError::Backend(format!("{}: no state yet", cfg.name)))?;
         check_start(&cfg.limits, trajectory, &q, cfg.start_tolerance_rad)?;
+        let now_s = sh
+            .controller_now_s()
+            .ok_or_else(|| HalError::Backend(format!("{}: no controller time yet", cfg.name)))?;
+        sh.servo_at_s = None;
         Ok(sh.motions.start(trajectory.clone(), now_s))
     }
 
