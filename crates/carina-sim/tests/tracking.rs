@@ -30,20 +30,28 @@ fn distance_to_segment(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64
     (p - (a + ab * s)).norm()
 }
 
-#[test]
-fn cartesian_line_at_2_mm_per_s_stays_within_0_1_mm() {
-    let scene = common::scene("model_1");
-    let mut cell = SimCell::from_scene(&scene).unwrap();
+/// A settled model_1 cell and the UR10e's tcp line of `length_m` along world +y from where it
+/// stands (the default Cartesian spec: 2 mm/s): `(cell, start, end, trajectory)`, the poses
+/// in the arm's base frame.
+fn line_along_y(scene: &Scene, length_m: f64) -> (SimCell, Pose, Pose, carina_core::Trajectory) {
+    let mut cell = SimCell::from_scene(scene).unwrap();
     cell.step_n(24).unwrap();
     let kin = cell.kinematics(ArmId::Ur10e).clone();
     let q0 = q6(cell.actual_q(ArmId::Ur10e));
     let start = kin.fk(&q0);
-    let world_from_base = cell.world_from_base(ArmId::Ur10e);
-    // 20 mm along world +y.
-    let d_base = world_from_base.inverse_transform_vector(&(Vector3::y() * 0.020));
+    let d_base = cell
+        .world_from_base(ArmId::Ur10e)
+        .inverse_transform_vector(&(Vector3::y() * length_m));
     let end = Translation3::from(d_base) * start;
-    let spec = CartesianLineSpec::default();
-    let traj = cartesian_line(&kin, &start, &end, &q0, &spec).unwrap();
+    let traj = cartesian_line(&kin, &start, &end, &q0, &CartesianLineSpec::default()).unwrap();
+    (cell, start, end, traj)
+}
+
+#[test]
+fn cartesian_line_at_2_mm_per_s_stays_within_0_1_mm() {
+    let scene = common::scene("model_1");
+    let (mut cell, start, end, traj) = line_along_y(&scene, 0.020);
+    let world_from_base = cell.world_from_base(ArmId::Ur10e);
     assert!(
         (traj.duration_s() - 10.0).abs() < 0.05,
         "{}",
@@ -185,16 +193,7 @@ fn follow(scene: &Scene, traj: &carina_core::Trajectory, servo: Option<bool>) ->
 #[test]
 fn a_servoed_arm_with_velocity_feed_forward_follows_as_a_trajectory_does() {
     let scene = common::scene("model_1");
-    let mut cell = SimCell::from_scene(&scene).unwrap();
-    cell.step_n(24).unwrap();
-    let kin = cell.kinematics(ArmId::Ur10e).clone();
-    let q0 = q6(cell.actual_q(ArmId::Ur10e));
-    let start = kin.fk(&q0);
-    let d_base = cell
-        .world_from_base(ArmId::Ur10e)
-        .inverse_transform_vector(&(Vector3::y() * 0.010));
-    let end = Translation3::from(d_base) * start;
-    let traj = cartesian_line(&kin, &start, &end, &q0, &CartesianLineSpec::default()).unwrap();
+    let (_, _, _, traj) = line_along_y(&scene, 0.010);
     let reference = follow(&scene, &traj, None);
     let worst = |track: &[Point3<f64>]| {
         track

@@ -4,7 +4,6 @@
 
 mod common;
 
-use carina_core::{Trajectory, TrajectoryPoint};
 use carina_hal::{Arm, Cautery, HalError, MotionStatus};
 use carina_ur::UrError;
 use carina_ur::digital_out::UrCautery;
@@ -17,27 +16,6 @@ use common::*;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// A slow move of the base joint by `delta` over `duration_s`.
-fn slow_move(q0: &[f64], delta: f64, duration_s: f64) -> Trajectory {
-    let n = 100;
-    Trajectory {
-        points: (0..=n)
-            .map(|k| {
-                let a = k as f64 / n as f64;
-                let mut q = q0.to_vec();
-                q[0] += delta * a;
-                let mut v = vec![0.0; 6];
-                v[0] = delta / duration_s;
-                TrajectoryPoint {
-                    time_from_start_s: a * duration_s,
-                    positions_rad: q,
-                    velocities_rad_per_s: v,
-                }
-            })
-            .collect(),
-    }
-}
-
 /// Connects, switches the cautery on and starts a 4 s move; returns once it is under way.
 fn cutting(f: &carina_ur::fake::FakeController) -> (Arc<UrRobot>, UrCautery, carina_hal::MotionId) {
     let r = robot(f);
@@ -45,7 +23,7 @@ fn cutting(f: &carina_ur::fake::FakeController) -> (Arc<UrRobot>, UrCautery, car
     c.set_power_w(24.0).unwrap();
     assert_eq!(f.digital_outputs() & 1, 1, "cautery on at the controller");
     let q0 = r.joint_state().unwrap().positions_rad;
-    let id = r.send_trajectory(&slow_move(&q0, 0.2, 4.0)).unwrap();
+    let id = r.send_trajectory(&base_ramp(&q0, 0.2, 4.0)).unwrap();
     assert!(wait_until(Duration::from_secs(2), || (f.q()[0] - q0[0])
         .abs()
         > 0.01));
@@ -115,7 +93,7 @@ fn protective_stop_raised() {
     faulted_with(&r, id, "PROTECTIVE_STOP");
     assert_stopped(&f, Duration::from_secs(1));
     let q = r.joint_state().unwrap().positions_rad;
-    let e = r.send_trajectory(&slow_move(&q, 0.01, 1.0)).unwrap_err();
+    let e = r.send_trajectory(&base_ramp(&q, 0.01, 1.0)).unwrap_err();
     assert!(
         matches!(e, HalError::Fault(ref m) if m.contains("PROTECTIVE_STOP")),
         "{e}"

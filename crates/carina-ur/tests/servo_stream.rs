@@ -7,34 +7,12 @@
 
 mod common;
 
-use carina_core::{Trajectory, TrajectoryPoint};
 use carina_hal::{Arm, MotionStatus};
 use carina_ur::fake::{FakeConfig, FakeController};
 use common::*;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-/// A constant-speed move of the base joint by `delta` over `duration_s`.
-fn ramp(q0: &[f64], delta: f64, duration_s: f64) -> Trajectory {
-    let n = 50;
-    Trajectory {
-        points: (0..=n)
-            .map(|k| {
-                let a = k as f64 / n as f64;
-                let mut q = q0.to_vec();
-                q[0] += delta * a;
-                let mut v = vec![0.0; 6];
-                v[0] = delta / duration_s;
-                TrajectoryPoint {
-                    time_from_start_s: a * duration_s,
-                    positions_rad: q,
-                    velocities_rad_per_s: v,
-                }
-            })
-            .collect(),
-    }
-}
 
 /// Steps `f` every `dt_s` of controller time, `slowdown` times slower than real time,
 /// recording the base joint's commanded position after each step, until `stop`.
@@ -76,7 +54,9 @@ fn run(slowdown: f64) -> (Vec<f64>, f64) {
     let q0 = r.joint_state().unwrap().positions_rad;
     let (duration_s, delta) = (2.0, 0.1);
     let t0 = f.with_model(|m| m.t_s);
-    let id = r.send_trajectory(&ramp(&q0, delta, duration_s)).unwrap();
+    let id = r
+        .send_trajectory(&base_ramp(&q0, delta, duration_s))
+        .unwrap();
     let done = wait_until(Duration::from_secs_f64(10.0 * slowdown), || {
         r.motion_status(id).unwrap() == MotionStatus::Succeeded
     });

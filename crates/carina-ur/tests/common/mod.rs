@@ -100,3 +100,24 @@ pub fn wait_until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
     }
     f()
 }
+
+/// A constant-speed move of the base joint by `delta` rad over `duration_s`, from `q0`.
+pub fn base_ramp(q0: &[f64], delta: f64, duration_s: f64) -> carina_core::Trajectory {
+    let n = 100;
+    carina_core::Trajectory {
+        points: (0..=n)
+            .map(|k| {
+                let a = k as f64 / n as f64;
+                let mut q = q0.to_vec();
+                q[0] += delta * a;
+                let mut v = vec![0.0; 6];
+                v[0] = delta / duration_s;
+                carina_core::TrajectoryPoint {
+                    time_from_start_s: a * duration_s,
+                    positions_rad: q,
+                    velocities_rad_per_s: v,
+                }
+            })
+            .collect(),
+    }
+}
