@@ -49,11 +49,11 @@ impl ArmMotion {
         self.motions.start(trajectory, step)
     }
 
-    /// Stops the running motion (holding `q_now`); idempotent.
+    /// Stops: a running motion ends `Stopped`, and the arm holds still at `q_now` (a
+    /// servoing arm's velocity feed-forward ends too); idempotent.
     pub fn stop(&mut self, q_now: &[f64]) {
-        if self.motions.end(MotionStatus::Stopped) {
-            self.hold(q_now);
-        }
+        self.motions.end(MotionStatus::Stopped);
+        self.hold(q_now);
     }
 
     /// Faults the arm: the running motion ends `Faulted`, the arm holds `q_now`.

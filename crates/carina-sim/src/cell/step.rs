@@ -321,7 +321,6 @@ impl SimCell {
             )));
         }
         arm.motion.stop(q_rad);
-        arm.motion.hold_q = q_rad.to_vec();
         arm.motion.hold_qd = qd_rad_per_s.to_vec();
         Ok(())
     }
@@ -331,8 +330,6 @@ impl SimCell {
         let arm = self.arm_mut(id);
         let q = arm.q.clone();
         arm.motion.stop(&q);
-        // A servoing arm (no motion to end) stops its velocity feed-forward too.
-        arm.motion.hold(&q);
     }
 
     /// Sets the cautery power (W); refused (unchanged) outside `[0, max_power_w]`, and any

@@ -92,12 +92,11 @@ const SERVO_LEAD_PERIODS: f64 = 3.0;
 struct Shared {
     state: Option<RobotState>,
     last_rx: Instant,
-    /// The newest controller time (`timestamp`, s).
-    clock: Option<f64>,
     /// The controller time the current servo target was computed at: one target per
     /// controller cycle, however often the writer ticks.
     servo_at_s: Option<f64>,
-    /// How many controller times have been seen (the writer waits for the next).
+    /// How many controller times (state `timestamp`s) have been seen (the writer waits for
+    /// the next).
     clock_count: u64,
     fault: Option<String>,
     program_expected: bool,
@@ -118,9 +117,9 @@ struct Shared {
 }
 
 impl Shared {
-    /// The controller's time (s): the newest `timestamp` received.
+    /// The controller's time (s): the newest state's `timestamp`.
     fn controller_now_s(&self) -> Option<f64> {
-        self.clock
+        self.state.as_ref().map(|s| s.timestamp_s)
     }
 }
 
@@ -331,14 +330,12 @@ impl Inner {
                             return Err(UrError::Protocol("non-finite joint state".into()));
                         }
                         let mut sh = lock(&self.shared);
-                        let now = Instant::now();
-                        if sh.clock != Some(s.timestamp_s) {
-                            sh.clock = Some(s.timestamp_s);
+                        if sh.controller_now_s() != Some(s.timestamp_s) {
                             sh.clock_count += 1;
                             self.new_time.notify_all();
                         }
                         sh.state = Some(s);
-                        sh.last_rx = now;
+                        sh.last_rx = Instant::now();
                     }
                 }
                 reader.fill(&mut stream, &what).map(|_| ())
@@ -440,7 +437,6 @@ impl UrRobot {
             recipe_in,
             shared: Mutex::new(Shared {
                 q_cmd: first.actual_q,
-                clock: Some(first.timestamp_s),
                 servo_at_s: None,
                 clock_count: 0,
                 state: Some(first),
@@ -656,15 +652,12 @@ impl Arm for UrRobot {
         if let Some(f) = &sh.fault {
             return Err(HalError::Fault(f.clone()));
         }
-        let q = sh
+        let (q, now_s) = sh
             .state
             .as_ref()
-            .map(|s| s.actual_q)
+            .map(|s| (s.actual_q, s.timestamp_s))
             .ok_or_else(|| HalError::Backend(format!("{}: no state yet", cfg.name)))?;
         check_start(&cfg.limits, trajectory, &q, cfg.start_tolerance_rad)?;
-        let now_s = sh
-            .controller_now_s()
-            .ok_or_else(|| HalError::Backend(format!("{}: no controller time yet", cfg.name)))?;
         sh.servo_at_s = None;
         Ok(sh.motions.start(trajectory.clone(), now_s))
     }
