@@ -207,15 +207,18 @@ impl TissueModel {
         let cr = kr + kerf.char_thickness_m;
         let sweep = Sweep::new(p.from.coords, p.to - p.from, e2);
         let vv = self.grid.voxel_volume_mm3();
-        let (rm, ch) = sweep_grid(&mut self.grid, &sweep, kr, cr, Some(&mut self.kerf_bottom));
-        let mut report = to_report(rm, ch, vv);
+        let main = sweep_grid(&mut self.grid, &sweep, kr, cr, Some(&mut self.kerf_bottom));
+        if let Some(b) = main.columns {
+            self.tops.mark(b);
+        }
+        let mut report = to_report(main.removed, main.charred, vv);
         if let Some(flap) = &mut self.flap {
             let inv = flap.trachea_from_component.inverse();
             let from_c = inv * p.from;
             let to_c = inv * p.to;
             let s2 = Sweep::new(from_c.coords, to_c - from_c, inv * e2);
-            let (rm, ch) = sweep_grid(&mut flap.grid, &s2, kr, cr, None);
-            report.add(&to_report(rm, ch, vv));
+            let f = sweep_grid(&mut flap.grid, &s2, kr, cr, None);
+            report.add(&to_report(f.removed, f.charred, vv));
         }
         report.kerf_radius_m = kr;
         report.char_thickness_m = kerf.char_thickness_m;

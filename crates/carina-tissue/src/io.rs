@@ -400,6 +400,7 @@ impl TissueModel {
             cuts,
             pending,
             kerf_bottom,
+            tops: crate::tops::ColumnTops::unknown(),
         })
     }
 

@@ -120,6 +120,7 @@ pub mod model;
 pub mod retract;
 pub mod shape;
 mod sweep;
+mod tops;
 
 pub use ablation::{AblationReport, KerfModel};
 pub use build::{Geometry, random_config};

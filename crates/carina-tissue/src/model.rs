@@ -4,6 +4,7 @@ use crate::build::{Geometry, build_grid};
 use crate::grid::{Aabb, VoxelGrid};
 use crate::material::{MATERIALS, Material};
 use crate::shape::TumorShape;
+use crate::tops::ColumnTops;
 use crate::{Result, TissueError};
 use carina_core::Pose;
 use carina_core::scene::Scene;
@@ -71,7 +72,7 @@ pub struct CutRecord {
 }
 
 /// The voxel tissue model of one ex-vivo CAO phantom.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct TissueModel {
     pub(crate) config: TissueConfig,
     pub(crate) seed: u64,
@@ -84,6 +85,23 @@ pub struct TissueModel {
     /// Per column of the main grid (`i + nx·j`): the lowest voxel layer any kerf reached, air
     /// included (`u16::MAX`: never); what lies below it is under a kerf ([`crate::bond`]).
     pub(crate) kerf_bottom: Vec<u16>,
+    /// Each main-grid column's highest tissue voxel (a cache of `grid`).
+    pub(crate) tops: ColumnTops,
+}
+
+/// Models are equal when their state is; the column-top cache is derived from the grid.
+impl PartialEq for TissueModel {
+    fn eq(&self, o: &Self) -> bool {
+        self.config == o.config
+            && self.seed == o.seed
+            && self.geometry == o.geometry
+            && self.grid == o.grid
+            && self.flap == o.flap
+            && self.initial_counts == o.initial_counts
+            && self.cuts == o.cuts
+            && self.pending == o.pending
+            && self.kerf_bottom == o.kerf_bottom
+    }
 }
 
 impl TissueModel {
@@ -124,6 +142,7 @@ impl TissueModel {
             cuts: Vec::new(),
             pending: None,
             kerf_bottom: vec![u16::MAX; nx * ny],
+            tops: ColumnTops::unknown(),
         })
     }
 
@@ -150,6 +169,13 @@ impl TissueModel {
     /// The main voxel grid (trachea frame; tissue still in place).
     pub fn grid(&self) -> &VoxelGrid {
         &self.grid
+    }
+
+    /// Per main-grid column (`i + nx·j`): the layer index + 1 of its highest tissue voxel
+    /// (0: none). Kept current as cuts and retractions change the grid; only the columns they
+    /// touched are recomputed.
+    pub fn column_tops(&mut self) -> &[u32] {
+        self.tops.read(&self.grid)
     }
 
     /// The retracted flap, once a retraction has severed tissue.

@@ -333,6 +333,7 @@ impl TissueModel {
             flap.grid.set_voxel(i - off[0], j - off[1], k - off[2], v);
             self.grid.voxels_mut()[n] = v.moved_out();
         }
+        self.tops.mark(([lo[0], lo[1]], [hi[0], hi[1]]));
         self.flap = Some(flap);
         (tumor, healthy)
     }

@@ -2,6 +2,7 @@
 
 use crate::grid::VoxelGrid;
 use crate::material::Material;
+use crate::tops::ColumnBox;
 use nalgebra::Vector3;
 
 /// The volume swept by the energized segment during one step: the parallelogram spanned by
@@ -136,17 +137,44 @@ fn row_interval(slabs: &[Slab], y: f64, z: f64) -> Option<(f64, f64)> {
     (x0 <= x1).then_some((x0, x1))
 }
 
+/// What one sweep did to a grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct SweepOutcome {
+    /// Voxels vaporized, by origin material.
+    pub(crate) removed: [u64; 5],
+    /// Voxels newly charred.
+    pub(crate) charred: u64,
+    /// The grid columns the sweep looked at (any voxel it changed is in them).
+    pub(crate) columns: Option<ColumnBox>,
+}
+
+/// The voxel index range `lo..=hi` of a row's x interval, with one voxel of slack either side
+/// and clamped to `lo_i..=hi_i`; `None` when empty.
+#[inline]
+fn index_range(
+    (x0, x1): (f64, f64),
+    origin_x: f64,
+    s: f64,
+    nx: usize,
+    lo_i: usize,
+    hi_i: usize,
+) -> Option<(usize, usize)> {
+    let fi = |x: f64| ((x - origin_x) / s - 0.5).clamp(-2.0, nx as f64 + 2.0);
+    let i0 = (fi(x0).floor() - 1.0).max(lo_i as f64) as usize;
+    let i1 = (fi(x1).ceil() + 1.0).min(hi_i as f64);
+    (i1 >= i0 as f64).then_some((i0, i1 as usize))
+}
+
 /// Rasterizes `sweep` into `grid`: tissue within `kerf_r` vaporizes, tissue within `char_r`
-/// chars; returns (removed voxels by origin material, newly charred voxels). With
-/// `kerf_bottom` (one entry per grid column, `i + nx·j`), also lowers each column's record of
-/// the lowest voxel the kerf reached, air included.
+/// chars. With `kerf_bottom` (one entry per grid column, `i + nx·j`), also lowers each
+/// column's record of the lowest voxel the kerf reached, air included.
 pub(crate) fn sweep_grid(
     grid: &mut VoxelGrid,
     sweep: &Sweep,
     kerf_r: f64,
     char_r: f64,
     mut kerf_bottom: Option<&mut [u16]>,
-) -> ([u64; 5], u64) {
+) -> SweepOutcome {
     let mut removed = [0u64; 5];
     let mut charred = 0u64;
     let [nx, ny, nz] = grid.dims();
@@ -164,10 +192,12 @@ pub(crate) fn sweep_grid(
     }
     let pad = Vector3::repeat(char_r);
     let Some((lo, hi)) = grid.center_index_range(&(mn - pad).into(), &(mx + pad).into()) else {
-        return (removed, charred);
+        return SweepOutcome::default();
     };
     let (kr2, cr2) = (kerf_r * kerf_r, char_r * char_r);
-    let slabs = sweep.slabs(char_r + 1e-3 * s + 1e-12);
+    let slack = 1e-3 * s + 1e-12;
+    let slabs = sweep.slabs(char_r + slack);
+    let kerf_slabs = sweep.slabs(kerf_r + slack);
     let data = grid.voxels_mut();
     for k in lo[2]..=hi[2] {
         let z = origin.z + (k as f64 + 0.5) * s;
@@ -176,19 +206,34 @@ pub(crate) fn sweep_grid(
             let row = nx * (j + ny * k);
             // Only the voxels of this row inside every slab can be within `char_r` (one voxel
             // of slack either side); the others would fail both tests below.
-            let Some((x0, x1)) = row_interval(&slabs, y, z) else {
+            let Some((i0, i1)) = row_interval(&slabs, y, z)
+                .and_then(|r| index_range(r, origin.x, s, dims[0], lo[0], hi[0]))
+            else {
                 continue;
             };
-            let fi = |x: f64| ((x - origin.x) / s - 0.5).clamp(-2.0, dims[0] as f64 + 2.0);
-            let i0 = (fi(x0).floor() - 1.0).max(lo[0] as f64) as usize;
-            let i1 = (fi(x1).ceil() + 1.0).min(hi[0] as f64);
-            if i1 < i0 as f64 {
-                continue;
-            }
-            for i in i0..=i1 as usize {
+            // Air matters only to the kerf record and char only to the kerf (it chars no
+            // further), so both are looked at only inside the kerf's own slabs.
+            let in_kerf = row_interval(&kerf_slabs, y, z)
+                .and_then(|r| index_range(r, origin.x, s, dims[0], lo[0], hi[0]))
+                .map_or(1..=0, |(a, b)| a..=b);
+            for i in i0..=i1 {
                 let v = data[row + i];
                 let m = v.material();
-                if m == Material::Air && kerf_bottom.is_none() {
+                if m == Material::Air {
+                    // The layers run upward, so a column whose record is at or below this
+                    // layer cannot be lowered by it.
+                    if let Some(b) = kerf_bottom.as_deref_mut() {
+                        let c = &mut b[i + nx * j];
+                        if in_kerf.contains(&i) && usize::from(*c) > k {
+                            let p = Vector3::new(origin.x + (i as f64 + 0.5) * s, y, z);
+                            if sweep.dist2(&p) <= kr2 {
+                                *c = k as u16;
+                            }
+                        }
+                    }
+                    continue;
+                }
+                if m == Material::Char && !in_kerf.contains(&i) {
                     continue;
                 }
                 let p = Vector3::new(origin.x + (i as f64 + 0.5) * s, y, z);
@@ -198,9 +243,6 @@ pub(crate) fn sweep_grid(
                 {
                     let c = &mut b[i + nx * j];
                     *c = (*c).min(k as u16);
-                }
-                if m == Material::Air {
-                    continue;
                 }
                 if d2 <= kr2 {
                     removed[v.origin() as usize] += 1;
@@ -212,7 +254,11 @@ pub(crate) fn sweep_grid(
             }
         }
     }
-    (removed, charred)
+    SweepOutcome {
+        removed,
+        charred,
+        columns: Some(([lo[0], lo[1]], [hi[0], hi[1]])),
+    }
 }
 
 #[cfg(test)]
@@ -221,12 +267,14 @@ mod tests {
     use crate::material::Voxel;
     use nalgebra::Point3;
 
-    /// The loop over the whole bounding box, without the slab culling (the reference).
+    /// The loop over the whole grid, without culling (the reference): every voxel's distance,
+    /// air included for the kerf record.
     fn sweep_grid_reference(
         grid: &mut VoxelGrid,
         sweep: &Sweep,
         kerf_r: f64,
         char_r: f64,
+        kerf_bottom: &mut [u16],
     ) -> ([u64; 5], u64) {
         let mut removed = [0u64; 5];
         let mut charred = 0u64;
@@ -237,11 +285,15 @@ mod tests {
                 for i in 0..dims[0] {
                     let v = grid.voxel(i, j, k).unwrap();
                     let m = v.material();
+                    let p = grid.center_of(i, j, k).coords;
+                    let d2 = sweep.dist2(&p);
+                    if d2 <= kr2 {
+                        let c = &mut kerf_bottom[i + dims[0] * j];
+                        *c = (*c).min(k as u16);
+                    }
                     if m == Material::Air {
                         continue;
                     }
-                    let p = grid.center_of(i, j, k).coords;
-                    let d2 = sweep.dist2(&p);
                     if d2 <= kr2 {
                         removed[v.origin() as usize] += 1;
                         grid.set_voxel(i, j, k, v.with_material(Material::Air));
@@ -267,10 +319,15 @@ mod tests {
         let s = 0.00025;
         let mut a = VoxelGrid::new([48, 40, 36], Point3::new(-0.006, -0.005, -0.0045), s);
         for (n, v) in a.voxels_mut().iter_mut().enumerate() {
-            let m = [Material::Base, Material::Trachea, Material::Tumor][n % 7 % 3];
-            *v = Voxel::pristine(m);
+            // Some air among the tissue from the start; the sweeps open more.
+            if n % 13 != 0 {
+                let m = [Material::Base, Material::Trachea, Material::Tumor][n % 7 % 3];
+                *v = Voxel::pristine(m);
+            }
         }
         let mut b = a.clone();
+        let mut ka = vec![u16::MAX; 48 * 40];
+        let mut kb = ka.clone();
         let mut total = 0;
         for case in 0..60 {
             let o = Vector3::new(
@@ -294,11 +351,26 @@ mod tests {
             let e2 = e2.normalize() * 0.005;
             let sw = Sweep::new(o, e1, e2);
             let (kr, cr) = (0.0004 + 0.001 * rnd(), 0.0016 + 0.0005 * rnd());
-            let got = sweep_grid(&mut a, &sw, kr, cr, None);
-            let want = sweep_grid_reference(&mut b, &sw, kr, cr);
-            assert_eq!(got, want, "case {case}");
+            // Every third case without the kerf record (as the flap's grid is swept).
+            let record = case % 3 != 0;
+            let before = a.clone();
+            let got = sweep_grid(&mut a, &sw, kr, cr, record.then_some(&mut ka[..]));
+            let want = sweep_grid_reference(&mut b, &sw, kr, cr, &mut kb);
+            if !record {
+                kb.clone_from(&ka);
+            }
+            assert_eq!((got.removed, got.charred), want, "case {case}");
             assert!(a == b, "case {case}");
-            total += got.0.iter().sum::<u64>() + got.1;
+            assert_eq!(ka, kb, "case {case}");
+            // Changed voxels lie in the reported columns.
+            for (n, (x, y)) in before.voxels().iter().zip(a.voxels()).enumerate() {
+                if x != y {
+                    let (i, j) = (n % 48, (n / 48) % 40);
+                    let (lo, hi) = got.columns.unwrap();
+                    assert!((lo[0]..=hi[0]).contains(&i) && (lo[1]..=hi[1]).contains(&j));
+                }
+            }
+            total += got.removed.iter().sum::<u64>() + got.charred;
         }
         assert!(total > 10_000, "{total}");
     }

@@ -116,7 +116,7 @@ impl SimCell {
 
         let mut owners: HashMap<ColliderHandle, Owner> = HashMap::new();
         let mut filter = PairFilter::default();
-        let tissue = TissueModel::from_scene(scene)?;
+        let mut tissue = TissueModel::from_scene(scene)?;
         let plate_top_z_m = plate_top_z(&tissue);
         let plate = insert_plate(&mut world, plate_top_z_m);
         owners.insert(plate, Owner::Plate);
@@ -249,7 +249,7 @@ impl SimCell {
         // The tissue.
         let world_from_trachea = tissue.world_from_trachea();
         let tissue_handle = world.insert_collider(
-            tissue_collider(&world_from_trachea, tissue_field(&tissue)),
+            tissue_collider(&world_from_trachea, tissue_field(&mut tissue)),
             None,
         );
         owners.insert(tissue_handle, Owner::Tissue);

@@ -252,7 +252,7 @@ impl SimCell {
         }
         self.tissue_dirty_since = None;
         let wft = self.tissue.world_from_trachea();
-        let collider = tissue_collider(&wft, tissue_field(&self.tissue));
+        let collider = tissue_collider(&wft, tissue_field(&mut self.tissue));
         self.owners.remove(&self.tissue_handle);
         self.world.remove_collider(self.tissue_handle);
         self.tissue_handle = self.world.insert_collider(collider, None);

@@ -96,38 +96,21 @@ pub struct TissueField {
 }
 
 /// Samples the tissue's column tops into a heightfield (empty columns sit at the grid floor).
-pub fn tissue_field(tissue: &TissueModel) -> TissueField {
-    let grid = tissue.grid();
-    let [nx, ny, nz] = grid.dims();
-    let s = grid.voxel_size_m();
-    let o = grid.origin_m();
+pub fn tissue_field(tissue: &mut TissueModel) -> TissueField {
+    let [nx, ny, _] = tissue.grid().dims();
+    let s = tissue.grid().voxel_size_m();
+    let o = tissue.grid().origin_m();
     let b = HEIGHTFIELD_BLOCK_VOXELS;
     let (bx, by) = (nx.div_ceil(b).max(1), ny.div_ceil(b).max(1));
-    // Top voxel index + 1 per column (0 = empty): the first tissue voxel met scanning the
-    // z slices downward (contiguous in storage, unlike a column), stopping once every column
-    // has its top.
-    let mut tops = vec![0usize; nx * ny];
-    let voxels = grid.voxels();
-    let mut open = nx * ny;
-    for k in (0..nz).rev() {
-        if open == 0 {
-            break;
-        }
-        let slice = &voxels[nx * ny * k..][..nx * ny];
-        for (t, v) in tops.iter_mut().zip(slice) {
-            if *t == 0 && v.material().is_tissue() {
-                *t = k + 1;
-                open -= 1;
-            }
-        }
-    }
+    // Top voxel index + 1 per column (0 = empty), recomputed only where the grid changed.
+    let tops = tissue.column_tops();
     // Heights at the (bx + 1) × (by + 1) block corners: the max over the blocks touching a
     // corner, so the surface is conservative.
     let mut block_top = vec![0usize; bx * by];
     for j in 0..ny {
         for i in 0..nx {
             let t = &mut block_top[i / b + bx * (j / b)];
-            *t = (*t).max(tops[i + nx * j]);
+            *t = (*t).max(tops[i + nx * j] as usize);
         }
     }
     let (rows, cols) = (by + 1, bx + 1);
