@@ -215,7 +215,8 @@ pub(crate) fn sweep_grid(
             // further), so both are looked at only inside the kerf's own slabs.
             let in_kerf = row_interval(&kerf_slabs, y, z)
                 .and_then(|r| index_range(r, origin.x, s, dims[0], lo[0], hi[0]))
-                .map_or(1..=0, |(a, b)| a..=b);
+                .map(|(a, b)| a..=b);
+            let in_kerf = |i: usize| in_kerf.as_ref().is_some_and(|r| r.contains(&i));
             for i in i0..=i1 {
                 let v = data[row + i];
                 let m = v.material();
@@ -224,7 +225,7 @@ pub(crate) fn sweep_grid(
                     // layer cannot be lowered by it.
                     if let Some(b) = kerf_bottom.as_deref_mut() {
                         let c = &mut b[i + nx * j];
-                        if in_kerf.contains(&i) && usize::from(*c) > k {
+                        if in_kerf(i) && usize::from(*c) > k {
                             let p = Vector3::new(origin.x + (i as f64 + 0.5) * s, y, z);
                             if sweep.dist2(&p) <= kr2 {
                                 *c = k as u16;
@@ -233,7 +234,7 @@ pub(crate) fn sweep_grid(
                     }
                     continue;
                 }
-                if m == Material::Char && !in_kerf.contains(&i) {
+                if m == Material::Char && !in_kerf(i) {
                     continue;
                 }
                 let p = Vector3::new(origin.x + (i as f64 + 0.5) * s, y, z);

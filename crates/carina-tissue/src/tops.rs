@@ -124,7 +124,7 @@ mod tests {
                 }
             }
             tops.mark(([i, j], [i1, j1]));
-            if state % 3 == 0 {
+            if state.is_multiple_of(3) {
                 assert_eq!(tops.read(&g), full(&g));
             }
         }
