@@ -7,7 +7,7 @@ PY    := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SCENE ?= scenes/model_1.toml
 
-.PHONY: test trial trials lint venv oracle bench fit-study models help screenshot
+.PHONY: test trial trials lint venv oracle bench fit-study models help screenshot e2e
 
 help:
 	@echo "make trial   - run the main job on $(SCENE)"
@@ -15,6 +15,7 @@ help:
 	@echo "make lint    - rustfmt + clippy -D warnings"
 	@echo "make bench   - criterion benchmarks"
 	@echo "make screenshot - a trial's recording in the rerun web viewer, screenshotted (needs chromium)"
+	@echo "make e2e     - the web console in headless chromium (Playwright): supervise, draw, stop"
 
 # The main job: the six-cut resection workflow on the simulated cell (see README).
 trial: $(STAMP)
@@ -99,3 +100,20 @@ fuzz:
 	CARINA_FUZZ_SECONDS=$(FUZZ_SECONDS) CARINA_FUZZ_SEED=$(FUZZ_SEED) CARINA_FUZZ_SAVE_CORPUS=1 \
 	  CARINA_FUZZ_STATS=$(CURDIR)/fuzz/stats.log \
 	  nice -n 19 $(CARGO) test --release -q -p carina-fuzz --test fuzz -- --test-threads=1 --nocapture
+
+# The web console in a real browser: headless Chromium (Debian's; .ci/run installs it) driven
+# by Playwright for Python (requirements-e2e.txt, into the project venv). A two-cut trial
+# supervised by pointer — reject, draw boxes, approve, STOP mid-cut — then its record checked,
+# on the sim and on the UR backend against `carina rehearse`; screenshots of every screen in
+# target/e2e/{sim,ur}/screens. It reuses the test build's binary.
+E2E_STAMP := $(VENV)/.e2e-installed
+CHROMIUM = $$(command -v chromium || command -v chromium-browser)
+$(E2E_STAMP): requirements-e2e.txt $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-e2e.txt
+	touch $(E2E_STAMP)
+
+e2e: $(E2E_STAMP)
+	$(CARGO) test --workspace --no-run -q
+	rm -rf target/e2e
+	$(PY) tests/e2e/console.py $(CARINA_TEST_BIN) target/e2e/sim --scene $(SCENE) --chromium "$(CHROMIUM)"
+	$(PY) tests/e2e/console.py $(CURDIR)/$(CARINA_TEST_BIN) target/e2e/ur --rehearse $(SCENE) --chromium "$(CHROMIUM)"

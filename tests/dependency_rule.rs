@@ -14,6 +14,8 @@ const BACKEND_FREE: &[&str] = &[
     "carina-perception",
     "carina-planner",
     "carina-workflow",
+    // The browser console supervises either backend; it must not see the truth either.
+    "carina-console",
 ];
 /// parry3d is not here: it is geometry, not the physics engine, and the planner checks cuts
 /// against the cell's URDF shapes with it on both backends.

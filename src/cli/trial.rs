@@ -24,6 +24,8 @@ pub enum SupervisorArg {
     Auto,
     /// A person at this terminal.
     Interactive,
+    /// A person at the browser console: its URL (with the run's token) is printed at start.
+    Web,
 }
 
 /// Perception choice on the command line.
@@ -79,6 +81,13 @@ pub struct CommonArgs {
     /// stream.
     #[arg(long, value_name = "ADDR")]
     pub rerun_connect: Option<String>,
+    /// Where the web console listens (`--supervisor web`; port 0: any free port).
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:0")]
+    pub console_bind: std::net::SocketAddr,
+    /// Let the web console bind an address other machines can reach (anyone there with the
+    /// printed URL can act).
+    #[arg(long)]
+    pub console_allow_remote: bool,
 }
 
 /// Arguments of `carina scripted`: `carina trial --perception truth` on a scene.
@@ -90,21 +99,54 @@ pub struct ScriptedArgs {
     pub common: CommonArgs,
 }
 
-fn options(common: &CommonArgs, perception: PerceptionChoice) -> TrialOptions {
-    TrialOptions {
+fn options(common: &CommonArgs, perception: PerceptionChoice) -> Result<TrialOptions> {
+    let interrupt = super::interrupt();
+    let console = match common.supervisor {
+        Some(SupervisorArg::Web) => Some(start_console(common, &interrupt)?),
+        _ => None,
+    };
+    Ok(TrialOptions {
         out: common.out.clone(),
         cuts: common.cuts,
         supervisor: common.supervisor.map(|s| match s {
             SupervisorArg::Auto => SupervisorPolicy::Auto,
-            SupervisorArg::Interactive => SupervisorPolicy::Interactive,
+            SupervisorArg::Interactive | SupervisorArg::Web => SupervisorPolicy::Interactive,
         }),
         captures: common.captures,
         record: !common.no_record,
         rerun_connect: common.rerun_connect.clone(),
         perception,
         quiet: false,
-        interrupt: super::interrupt(),
+        interrupt,
+        console,
+    })
+}
+
+/// Starts the web console and prints its URL (the only place the token is shown).
+fn start_console(
+    common: &CommonArgs,
+    interrupt: &carina_hal::Interrupt,
+) -> Result<carina_console::Console> {
+    if common.console_allow_remote && common.console_bind.ip().is_loopback() {
+        eprintln!("note: --console-allow-remote has no effect on a loopback address");
     }
+    let c = carina_console::Console::start(
+        carina_console::ConsoleOptions {
+            bind: common.console_bind,
+            allow_remote: common.console_allow_remote,
+        },
+        interrupt.clone(),
+    )?;
+    if !c.addr().ip().is_loopback() {
+        eprintln!(
+            "warning: the console listens on {}, which other machines may reach; anyone with the URL below can act on this run",
+            c.addr()
+        );
+    }
+    println!("console: {}", c.url());
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    Ok(c)
 }
 
 /// Prints a run's result; an incomplete run or a lost capture is an error after the results
@@ -135,7 +177,7 @@ pub fn run(args: &TrialArgs) -> Result<()> {
             bail!("--model is for --perception model; --perception truth uses no model")
         }
     };
-    let opts = options(&args.common, perception);
+    let opts = options(&args.common, perception)?;
     let outcome = match (args.backend, &args.scene, &args.config) {
         (Backend::Sim, Some(scene), None) => sim::run(scene, &opts)?,
         (Backend::Sim, None, _) => {
@@ -155,7 +197,7 @@ pub fn run(args: &TrialArgs) -> Result<()> {
 
 /// Runs `carina scripted`.
 pub fn run_scripted(args: &ScriptedArgs) -> Result<()> {
-    let mut opts = options(&args.common, PerceptionChoice::Truth);
+    let mut opts = options(&args.common, PerceptionChoice::Truth)?;
     if opts.out.is_none() {
         // Its own default folder, so it never overwrites the perception trial's.
         let name = carina_core::scene::Scene::load(&args.scene)?.name;

@@ -30,6 +30,9 @@ pub enum TrialError {
     /// The planner could not load the cell geometry it checks cuts against.
     #[error(transparent)]
     Planner(#[from] carina_planner::PlannerError),
+    /// The browser console could not start or keep its record.
+    #[error(transparent)]
+    Console(#[from] carina_console::ConsoleError),
     /// A folder could not be created.
     #[error("{}: {source}", path.display())]
     Io {

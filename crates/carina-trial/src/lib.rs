@@ -15,6 +15,7 @@
 //! prints.
 
 pub mod check;
+mod console;
 pub mod error;
 pub mod rehearse;
 pub mod robots;
@@ -66,6 +67,10 @@ pub struct TrialOptions {
     /// Raised (by a signal handler) to stop the run safely: the cautery goes off, the arm
     /// stops, and the completed cycles are written, marked interrupted.
     pub interrupt: carina_hal::Interrupt,
+    /// The supervisor's console in a browser: when set, it asks every review (on either
+    /// backend), shows the run, and keeps its record in `console.jsonl` in the output folder.
+    /// Its stop button raises [`TrialOptions::interrupt`], so start it with that flag.
+    pub console: Option<carina_console::Console>,
 }
 
 /// The workspace root this crate was built from (for the shipped model and the project venv).

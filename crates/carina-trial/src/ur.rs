@@ -148,7 +148,12 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     };
     let mut pcfg = ProcedureConfig::from_sections(&planner, &cfg.supervisor, &cfg.cautery);
     pcfg.grip_x_m = proc.grip_x_m;
-    let supervisor = TerminalSupervisor::stdio();
+    let terminal = TerminalSupervisor::stdio();
+    let web = opts.console.as_ref().map(|c| c.supervisor());
+    let supervisor: &dyn carina_hal::Supervisor = match &web {
+        Some(w) => w,
+        None => &terminal,
+    };
     let clock = WallClock::new();
     let dev = Devices {
         arm: &cell.ur10e,
@@ -156,7 +161,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         cautery: &*cell.cautery,
         gripper: &*cell.gripper,
         clock: &clock,
-        supervisor: &supervisor,
+        supervisor,
         interrupt: &opts.interrupt,
     };
     let mut progress = Progress { cuts: planner.cuts };
@@ -201,10 +206,17 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         }
         None => None,
     };
+    let mut console_view = opts.console.as_ref().map(|c| c.observer());
+    if let Some(c) = &opts.console {
+        c.record_to(&out.join("console.jsonl"))?;
+    }
     let mut observers = Observers::new()
         .with(&mut keeper)
         .with(&mut progress)
         .with(&mut captures);
+    if let Some(c) = console_view.as_mut() {
+        observers = observers.with(c);
+    }
     if let Some(r) = robots.as_mut() {
         observers = observers.with(r);
     }
@@ -212,23 +224,52 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         observers = observers.with(r);
     }
     eprintln!(
-        "[2/3] running the workflow: {} cuts; every segmentation and cut is asked on this terminal ...",
-        planner.cuts
+        "[2/3] running the workflow: {} cuts; every segmentation and cut is asked {} ...",
+        planner.cuts,
+        if web.is_some() {
+            "on the web console"
+        } else {
+            "on this terminal"
+        }
     );
-    let result = crate::catch_panic(|| {
-        carina_workflow::run(
-            dev,
-            Perception {
-                detector: &perception,
-                segmenter: &perception,
-            },
-            &model,
-            &pcfg,
-            &mut observers,
-        )
+    let read_status = || {
+        let arm = |a: &dyn Arm| a.joint_state();
+        match (arm(&cell.ur10e), arm(&cell.ur5), cell.cautery.power_w()) {
+            (Ok(a), Ok(b), Ok(p)) => crate::console::status(
+                p,
+                (&a.positions_rad, &a.velocities_rad_per_s),
+                (&b.positions_rad, &b.velocities_rad_per_s),
+            ),
+            (a, b, p) => {
+                let mut s = crate::console::status(f64::NAN, (&[], &[]), (&[], &[]));
+                s.error = [a.err(), b.err(), p.err()]
+                    .into_iter()
+                    .flatten()
+                    .map(|e| e.to_string())
+                    .next();
+                s
+            }
+        }
+    };
+    let result = crate::console::with_status(opts.console.as_ref(), read_status, || {
+        crate::catch_panic(|| {
+            carina_workflow::run(
+                dev,
+                Perception {
+                    detector: &perception,
+                    segmenter: &perception,
+                },
+                &model,
+                &pcfg,
+                &mut observers,
+            )
+        })
     });
     drop(observers);
     let report = crate::report_of(result, &keeper, &dev)?;
+    if let Some(c) = &opts.console {
+        c.set_finished(&format!("{:?}", report.ended));
+    }
     // Whatever happened, leave the cautery off and the arm still.
     let _ = carina_hal::safety::stop_all(&*cell.cautery, &[&cell.ur10e as &dyn Arm]);
     drop(recording);
@@ -241,7 +282,11 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
     let summary = UrSummary {
         backend: "ur",
         config_file: config.display().to_string(),
-        supervisor: "interactive (terminal)",
+        supervisor: if web.is_some() {
+            "web console"
+        } else {
+            "interactive (terminal)"
+        },
         perception_model: model_path.display().to_string(),
         cuts_planned: planner.cuts,
         workflow: WorkflowSummary::of(&report),

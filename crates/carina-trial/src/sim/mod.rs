@@ -283,10 +283,12 @@ fn run_scene_inner(
     cfg.grip_x_m = Some(pull.grip_in_trachea.x);
     let expert = SimExpert::new(&backend, &camera, scene.planner.offset_m);
     let terminal = TerminalSupervisor::stdio();
+    let web = opts.console.as_ref().map(|c| c.supervisor());
     let policy = opts.supervisor.unwrap_or(scene.supervisor.policy);
-    let (supervisor, supervisor_name): (&dyn Supervisor, _) = match policy {
-        SupervisorPolicy::Auto => (&expert, "simulated expert (ground truth)"),
-        SupervisorPolicy::Interactive => (&terminal, "interactive (terminal)"),
+    let (supervisor, supervisor_name): (&dyn Supervisor, _) = match (&web, policy) {
+        (Some(w), _) => (w, "web console"),
+        (None, SupervisorPolicy::Auto) => (&expert, "simulated expert (ground truth)"),
+        (None, SupervisorPolicy::Interactive) => (&terminal, "interactive (terminal)"),
     };
     let dev = Devices {
         arm: &backend.ur10e,
@@ -331,9 +333,16 @@ fn run_scene_inner(
         None => {}
     }
     let mut keeper = RecordKeeper::default();
+    let mut console_view = opts.console.as_ref().map(|c| c.observer());
+    if let Some(c) = &opts.console {
+        c.record_to(&out.join("console.jsonl"))?;
+    }
     let mut observers = Observers::new().with(&mut keeper);
     if !opts.quiet {
         observers = observers.with(&mut progress);
+    }
+    if let Some(c) = console_view.as_mut() {
+        observers = observers.with(c);
     }
     if opts.captures {
         observers = observers.with(&mut captures);
@@ -358,10 +367,20 @@ fn run_scene_inner(
             segmenter: &truth_perception,
         },
     };
-    let result =
-        crate::catch_panic(|| carina_workflow::run(dev, perception, &cell, &cfg, &mut observers));
+    let read_status = || {
+        backend.with_cell(|c| {
+            let arm = |id| (c.actual_q(id), c.actual_qd(id));
+            crate::console::status(c.power_w(), arm(ArmId::Ur10e), arm(ArmId::Ur5))
+        })
+    };
+    let result = crate::console::with_status(opts.console.as_ref(), read_status, || {
+        crate::catch_panic(|| carina_workflow::run(dev, perception, &cell, &cfg, &mut observers))
+    });
     drop(observers);
     let report = crate::report_of(result, &keeper, &dev)?;
+    if let Some(c) = &opts.console {
+        c.set_finished(&format!("{:?}", report.ended));
+    }
     recording_error = recording
         .and_then(record::SimRecording::finish)
         .or(recording_error);
