@@ -10,7 +10,6 @@ use carina_console::testing::request;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 /// The parts of the state a failure message needs (not the path and profile arrays).
@@ -114,25 +113,8 @@ impl Page {
 fn a_sim_trial_supervised_from_the_console_ends_safely_at_its_stop_button() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut child = common::command()
-        .args([
-            "trial",
-            "scenes/model_1.toml",
-            "--supervisor",
-            "web",
-            "--perception",
-            "truth",
-            "--cuts",
-            "2",
-            "--no-record",
-            "--out",
-        ])
-        .arg(&out)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("carina starts");
+    let mut child =
+        common::spawn_truth_trial(&["--supervisor", "web", "--cuts", "2", "--no-record"], &out);
     let stdout = BufReader::new(child.stdout.take().unwrap());
     let mut lines = stdout.lines();
     let url = loop {

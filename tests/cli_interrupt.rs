@@ -5,28 +5,12 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::process::Stdio;
 
 #[test]
 fn sigint_mid_cut_stops_safely_and_keeps_the_completed_cycle() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut child = common::command()
-        .args([
-            "trial",
-            "scenes/model_1.toml",
-            "--perception",
-            "truth",
-            "--cuts",
-            "3",
-            "--out",
-        ])
-        .arg(&out)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("carina starts");
+    let mut child = common::spawn_truth_trial(&["--cuts", "3"], &out);
     let stderr = child.stderr.take().unwrap();
     let mut log = String::new();
     let mut sent = false;

@@ -25,6 +25,21 @@ pub fn ur_trial(cell: &std::path::Path, out: &std::path::Path) -> Command {
     c
 }
 
+/// `carina trial scenes/model_1.toml --perception truth EXTRA… --out OUT` started from the
+/// repository root, standard input closed, output and error piped.
+pub fn spawn_truth_trial(extra: &[&str], out: &std::path::Path) -> std::process::Child {
+    command()
+        .args(["trial", "scenes/model_1.toml", "--perception", "truth"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("carina starts")
+}
+
 /// Runs `carina` with `args` from the repository root.
 pub fn carina(args: &[&str]) -> Output {
     command().args(args).output().expect("carina runs")

@@ -6,8 +6,9 @@ use crate::state::Shared;
 use crate::{ConsoleError, RecordEntry, Result};
 use axum::Router;
 use axum::body::Bytes;
-use axum::extract::{ConnectInfo, Query, State};
-use axum::http::{HeaderMap, Method, StatusCode, Uri, header};
+use axum::extract::{ConnectInfo, Query, Request, State};
+use axum::http::{HeaderMap, Method, StatusCode, header};
+use axum::middleware::Next;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
@@ -95,6 +96,7 @@ fn router(app: App) -> Router {
         .route("/overlay.png", get(overlay))
         .route("/api/decision", post(decision))
         .route("/api/stop", post(stop))
+        .layer(axum::middleware::from_fn_with_state(app.clone(), guard))
         .with_state(app)
 }
 
@@ -153,23 +155,26 @@ impl App {
             Some(_) => None,
         }
     }
+}
 
-    fn guard(
-        &self,
-        method: &Method,
-        uri: &Uri,
-        peer: SocketAddr,
-        headers: &HeaderMap,
-        query: Option<&str>,
-        action: bool,
-    ) -> std::result::Result<(), Response> {
-        match self.refusal(headers, query, action) {
-            None => Ok(()),
-            Some(why) => {
-                let request = format!("{method} {} from {peer}", uri.path());
-                self.shared.record.refused(&request, &why);
-                Err(error(StatusCode::FORBIDDEN, &format!("refused: {why}")))
-            }
+/// Every route goes through here: a request that may not go on is answered 403 and recorded.
+/// Actions (POST) take the token from the header only; reads also from `?token=` (the page's
+/// own URL, its images and its event stream).
+async fn guard(
+    State(app): State<App>,
+    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    Query(q): Query<TokenQuery>,
+    req: Request,
+    next: Next,
+) -> Response {
+    let action = req.method() == Method::POST;
+    let query = if action { None } else { q.token.as_deref() };
+    match app.refusal(req.headers(), query, action) {
+        None => next.run(req).await,
+        Some(why) => {
+            let request = format!("{} {} from {peer}", req.method(), req.uri().path());
+            app.shared.record.refused(&request, &why);
+            error(StatusCode::FORBIDDEN, &format!("refused: {why}"))
         }
     }
 }
@@ -178,19 +183,7 @@ fn error(code: StatusCode, message: &str) -> Response {
     (code, axum::Json(serde_json::json!({ "error": message }))).into_response()
 }
 
-type Peer = ConnectInfo<SocketAddr>;
-
-async fn page(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, q.token.as_deref(), false) {
-        return r;
-    }
+async fn page() -> Response {
     (
         [
             (header::CONTENT_SECURITY_POLICY, "default-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; script-src 'self' 'unsafe-inline'; connect-src 'self'; frame-ancestors 'none'"),
@@ -201,31 +194,11 @@ async fn page(
         .into_response()
 }
 
-async fn state(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, q.token.as_deref(), false) {
-        return r;
-    }
+async fn state(State(app): State<App>) -> Response {
     axum::Json(crate::snapshot::snapshot(&app.shared)).into_response()
 }
 
-async fn events(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, q.token.as_deref(), false) {
-        return r;
-    }
+async fn events(State(app): State<App>) -> Response {
     let shared = app.shared.clone();
     let stream = WatchStream::new(app.shared.version.subscribe()).map(move |_| {
         let body = crate::snapshot::snapshot(&shared);
@@ -236,7 +209,7 @@ async fn events(
         .into_response()
 }
 
-async fn image(app: App, overlay: bool) -> Response {
+fn image(app: &App, overlay: bool) -> Response {
     let s = app.shared.lock();
     let png = if overlay {
         s.images.overlay_png.clone()
@@ -257,45 +230,15 @@ async fn image(app: App, overlay: bool) -> Response {
     }
 }
 
-async fn capture(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, q.token.as_deref(), false) {
-        return r;
-    }
-    image(app, false).await
+async fn capture(State(app): State<App>) -> Response {
+    image(&app, false)
 }
 
-async fn overlay(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    Query(q): Query<TokenQuery>,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, q.token.as_deref(), false) {
-        return r;
-    }
-    image(app, true).await
+async fn overlay(State(app): State<App>) -> Response {
+    image(&app, true)
 }
 
-async fn decision(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-    body: Bytes,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, None, true) {
-        return r;
-    }
+async fn decision(State(app): State<App>, body: Bytes) -> Response {
     let (width, height, pending) = {
         let s = app.shared.lock();
         (
@@ -326,16 +269,7 @@ async fn decision(
     }
 }
 
-async fn stop(
-    State(app): State<App>,
-    ConnectInfo(peer): Peer,
-    method: Method,
-    uri: Uri,
-    headers: HeaderMap,
-) -> Response {
-    if let Err(r) = app.guard(&method, &uri, peer, &headers, None, true) {
-        return r;
-    }
+async fn stop(State(app): State<App>, ConnectInfo(peer): ConnectInfo<SocketAddr>) -> Response {
     app.shared.stop();
     app.shared.record.add(RecordEntry {
         t_s: app.shared.record.now_s(),
