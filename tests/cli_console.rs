@@ -20,6 +20,17 @@ fn brief(s: &Value) -> String {
     )
 }
 
+/// The trial under test, killed if the test ends before it does (it would wait on the
+/// console for ever).
+struct Trial(std::process::Child);
+
+impl Drop for Trial {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 struct Page {
     addr: SocketAddr,
     token: String,
@@ -113,8 +124,11 @@ impl Page {
 fn a_sim_trial_supervised_from_the_console_ends_safely_at_its_stop_button() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut child =
-        common::spawn_truth_trial(&["--supervisor", "web", "--cuts", "2", "--no-record"], &out);
+    let mut trial = Trial(common::spawn_truth_trial(
+        &["--supervisor", "web", "--cuts", "2", "--no-record"],
+        &out,
+    ));
+    let child = &mut trial.0;
     let stdout = BufReader::new(child.stdout.take().unwrap());
     let mut lines = stdout.lines();
     let url = loop {
