@@ -49,9 +49,11 @@ screenshot: $(STAMP)
 	crates/carina-viz/scripts/screenshot.sh $(SHOT_DIR)/trial/recording.rrd $(SHOT_DIR)/viewer.png 30
 	$(PY) crates/carina-viz/scripts/check_screenshot.py $(SHOT_DIR)/viewer.png
 
+# In the test profile: the build scripts and proc macros `make test` compiled are reused (the
+# dev profile would compile them again, with its own settings).
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	$(CARGO) clippy --workspace --all-targets --profile test -- -D warnings
 
 # The project venv: ONNX Runtime (the onnxruntime wheel, loaded by the binary), onnx (training
 # export) and the Python tools used only as independent oracles and baselines.

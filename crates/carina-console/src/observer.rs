@@ -1,6 +1,6 @@
 //! Keeps the page current as the procedure runs.
 
-use crate::image::{capture_png, overlay_png};
+use crate::image::overlay_png;
 use crate::state::{CutDone, ProfilePoint, Shared};
 use carina_core::{LabeledBox, RgbdFrame};
 use carina_perception::Segmentation;
@@ -18,20 +18,6 @@ impl ConsoleObserver {
     pub(crate) fn new(shared: Arc<Shared>) -> Self {
         Self { shared }
     }
-
-    fn show(&self, frame: &RgbdFrame) {
-        let png = capture_png(frame);
-        self.shared.update(|s| {
-            s.images.seq += 1;
-            s.images.width_px = frame.intrinsics.width_px;
-            s.images.height_px = frame.intrinsics.height_px;
-            s.images.capture_png = png;
-            s.images.overlay_png = None;
-            s.boxes.clear();
-            s.path_px.clear();
-            s.last_view = Some((frame.world_from_camera, frame.intrinsics));
-        });
-    }
 }
 
 impl Observer for ConsoleObserver {
@@ -43,7 +29,7 @@ impl Observer for ConsoleObserver {
     }
 
     fn captured(&mut self, _cycle: u32, _image: u32, frame: &RgbdFrame) {
-        self.show(frame);
+        self.shared.show_capture(frame, &[]);
     }
 
     fn segmented(&mut self, _cycle: u32, boxes: &[LabeledBox], seg: &Segmentation) {

@@ -1,7 +1,9 @@
 //! What the page shows and what the workflow waits for, shared by the server's handlers, the
 //! supervisor and the observer.
 
+use crate::image::capture_png;
 use crate::record::Record;
+use carina_core::RgbdFrame;
 use carina_hal::{Decision, Interrupt, LabeledBox};
 use serde::Serialize;
 use std::sync::{Condvar, Mutex, MutexGuard};
@@ -57,6 +59,8 @@ pub(crate) struct Images {
     pub height_px: u32,
     pub capture_png: Option<Vec<u8>>,
     pub overlay_png: Option<Vec<u8>>,
+    /// Which capture `capture_png` shows: its timestamp and camera pose.
+    pub shown: Option<(f64, carina_core::Pose)>,
 }
 
 /// A point of the cut's side profile (trachea frame, mm).
@@ -131,6 +135,29 @@ impl Shared {
     pub fn update(&self, f: impl FnOnce(&mut State)) {
         f(&mut self.lock());
         self.bump();
+    }
+
+    /// Puts `frame` on the page with `boxes`, no masks and no path. The PNG is encoded only
+    /// when the frame is not the capture already shown (a segmentation review shows the
+    /// capture the observer put up moments before).
+    pub fn show_capture(&self, frame: &RgbdFrame, boxes: &[LabeledBox]) {
+        let key = (frame.timestamp_s, frame.world_from_camera);
+        let shown = self.lock().images.shown == Some(key);
+        let png = (!shown).then(|| capture_png(frame));
+        let k = frame.intrinsics;
+        self.update(|s| {
+            s.images.seq += 1;
+            if let Some(png) = png {
+                s.images.width_px = k.width_px;
+                s.images.height_px = k.height_px;
+                s.images.capture_png = png;
+                s.images.shown = Some(key);
+            }
+            s.images.overlay_png = None;
+            s.boxes = boxes.to_vec();
+            s.path_px.clear();
+            s.last_view = Some((frame.world_from_camera, k));
+        });
     }
 
     pub fn bump(&self) {

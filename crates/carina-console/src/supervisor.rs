@@ -1,6 +1,6 @@
 //! The workflow's questions, put to the person at the page.
 
-use crate::image::{capture_png, project_path};
+use crate::image::project_path;
 use crate::state::{ReviewKind, Shared};
 use carina_core::DetectionClass;
 use carina_hal::{CutReview, Decision, SegmentationReview, Supervisor, ToolCheckReview};
@@ -24,18 +24,7 @@ fn mm(v_m: f64) -> String {
 
 impl Supervisor for ConsoleSupervisor {
     fn review_segmentation(&self, review: &SegmentationReview<'_>) -> Decision {
-        let png = capture_png(review.frame);
-        let k = review.frame.intrinsics;
-        self.shared.update(|s| {
-            s.images.seq += 1;
-            s.images.width_px = k.width_px;
-            s.images.height_px = k.height_px;
-            s.images.capture_png = png;
-            s.images.overlay_png = None;
-            s.last_view = Some((review.frame.world_from_camera, k));
-            s.boxes = review.detections.to_vec();
-            s.path_px.clear();
-        });
+        self.shared.show_capture(review.frame, review.detections);
         let mut summary = vec![format!(
             "{} detection(s); boxes scoring below {:.2} need you",
             review.detections.len(),

@@ -61,6 +61,67 @@ pub fn dwell_speed_m_per_s(speed_m_per_s: f64, slow_s: f64, active_length_m: f64
     speed_m_per_s.max(active_length_m / slow_s)
 }
 
+/// The tip speed a point of tissue under the moving electrode sees: the mean speed over the
+/// last stretch of moving path as long as the electrode's contact with the tissue along the
+/// path, its diameter `2·r_e`.
+///
+/// A point of tissue takes up energy while the electrode passes over it, which at speed `v`
+/// lasts `2·r_e / v` (0.4 s for the paper's 0.4 mm electrode at 2 mm/s). So the kerf there
+/// follows the energy delivered over that stretch, `P·Σdt / Σds`, not the speed of one
+/// physics step: a 4 ms dip in a servo stream barely heats the tissue more, while a per-step
+/// model would widen the kerf at every dip and never narrow it again (the carving is a
+/// union). A steady motion gives its own speed. The window trails the tip (the cut cannot see
+/// ahead), which shifts the averaging by one electrode radius along the path.
+///
+/// Only moving steps (at or above [`MIN_SPEED_M_PER_S`]) enter it; a tip at rest burns by
+/// [`dwell_speed_m_per_s`]. [`FootprintSpeed::clear`] when the power goes off.
+#[derive(Debug, Clone, Default)]
+pub struct FootprintSpeed {
+    window_m: f64,
+    steps: std::collections::VecDeque<(f64, f64)>,
+    path_m: f64,
+    time_s: f64,
+}
+
+impl FootprintSpeed {
+    /// A window of `window_m` of path (the electrode's diameter; see the type's docs).
+    pub fn new(window_m: f64) -> Self {
+        Self {
+            window_m,
+            ..Self::default()
+        }
+    }
+
+    /// The window for `c`'s electrode: `2·electrode_radius_m`.
+    pub fn for_cautery(c: &CauteryConfig) -> Self {
+        Self::new(2.0 * c.electrode_radius_m)
+    }
+
+    /// Forgets the path so far (the power went off).
+    pub fn clear(&mut self) {
+        self.steps.clear();
+        self.path_m = 0.0;
+        self.time_s = 0.0;
+    }
+
+    /// Adds a moving step of `path_m` in `dt_s` and returns the window's mean speed (m/s):
+    /// the step's own speed until the window holds `window_m` of path.
+    pub fn push(&mut self, path_m: f64, dt_s: f64) -> f64 {
+        self.steps.push_back((path_m, dt_s));
+        self.path_m += path_m;
+        self.time_s += dt_s;
+        while let Some(&(ds, dt)) = self.steps.front() {
+            if self.steps.len() == 1 || self.path_m - ds < self.window_m {
+                break;
+            }
+            self.steps.pop_front();
+            self.path_m -= ds;
+            self.time_s -= dt;
+        }
+        self.path_m / self.time_s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,6 +149,34 @@ mod tests {
         assert!(r(dwell_speed_m_per_s(0.0, 5.0, la)) > r(v));
         let long = dwell_speed_m_per_s(0.0, 20.0, la);
         assert_eq!(r(long), r(MIN_SPEED_M_PER_S));
+    }
+
+    #[test]
+    fn the_footprint_speed_is_the_mean_over_one_electrode_diameter_of_path() {
+        let c = CauteryConfig::default();
+        let w = 2.0 * c.electrode_radius_m;
+        let mut f = FootprintSpeed::for_cautery(&c);
+        let dt = 1.0 / 240.0;
+        let v = 0.002;
+        // A steady motion: its own speed, from the first step on.
+        for _ in 0..200 {
+            assert!((f.push(v * dt, dt) - v).abs() < 1e-12);
+        }
+        // One step at half speed and the next at one and a half times it (a late servo
+        // target): inside a window of w / (v·dt) ≈ 96 steps, the mean hardly moves.
+        let slow = f.push(0.5 * v * dt, dt);
+        let fast = f.push(1.5 * v * dt, dt);
+        let steps = w / (v * dt);
+        assert!((v - slow) < 0.5 * v / steps * 1.1, "{slow}");
+        assert!((fast - v).abs() < 1e-9, "{fast}");
+        // A longer slowdown: after one window at v/2 the window's mean is v/2.
+        for _ in 0..(2.0 * steps) as usize {
+            f.push(0.5 * v * dt, dt);
+        }
+        assert!((f.push(0.5 * v * dt, dt) - 0.5 * v).abs() < 1e-9);
+        // Cleared: the next step's own speed.
+        f.clear();
+        assert!((f.push(3.0 * v * dt, dt) - 3.0 * v).abs() < 1e-12);
     }
 
     #[test]

@@ -72,3 +72,50 @@ pub fn run_motion_until(
         }
     }
 }
+
+/// An arm is still when no joint moves faster than this (rad/s): at the 1.3 m reach of a
+/// UR10e, 0.13 mm/s at the tool, so less than a tenth of a millimetre in a capture of a
+/// second. A motion "succeeds" when the arm is within its settle tolerance of the last
+/// sample, not when it has stopped: it may still be creeping onto it.
+pub const STILL_SPEED_RAD_PER_S: f64 = 1e-4;
+
+/// How long [`wait_until_still`] waits at most (the settle timeout of both backends).
+pub const STILL_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// Waits (on the backend's clock, every [`POLL`]) until no joint of `arm` is faster than
+/// [`STILL_SPEED_RAD_PER_S`], and returns that joint state: before a capture that measures
+/// the arm's tool, whose pose is computed from the joints, so that the pose holds for the
+/// whole exposure. An arm still moving after [`STILL_TIMEOUT`] is a timeout; `interrupt`
+/// stops the arm, as in [`run_motion_until`].
+pub fn wait_until_still(
+    arm: &dyn Arm,
+    clock: &dyn Clock,
+    interrupt: &Interrupt,
+) -> Result<carina_core::JointState> {
+    let start = clock.now();
+    loop {
+        if interrupt.is_raised() {
+            let _ = arm.stop();
+            return Err(HalError::Interrupted(format!(
+                "{}: stop requested; the arm was stopped",
+                arm.name()
+            )));
+        }
+        let s = arm.joint_state()?;
+        let fastest = s
+            .velocities_rad_per_s
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        if fastest <= STILL_SPEED_RAD_PER_S {
+            return Ok(s);
+        }
+        if clock.now() - start > STILL_TIMEOUT {
+            return Err(HalError::Timeout(format!(
+                "{}: still moving at {fastest:.2e} rad/s {STILL_TIMEOUT:?} after its motion \
+                 ended (still is {STILL_SPEED_RAD_PER_S:.0e} rad/s)",
+                arm.name()
+            )));
+        }
+        clock.sleep(POLL);
+    }
+}

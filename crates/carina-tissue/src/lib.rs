@@ -19,7 +19,9 @@
 //! `tip_to`; the step sweeps the parallelogram spanned by the motion and the active segment.
 //! From the linear energy density `E' = P / v` (J/m; `v` clamped to
 //! [`ablation::MIN_SPEED_M_PER_S`]; a tip at rest burns by how long it has dwelt,
-//! [`carina_core::kerf::dwell_speed_m_per_s`]):
+//! [`carina_core::kerf::dwell_speed_m_per_s`]; the caller passes the tip's speed over its
+//! electrode's footprint, one electrode diameter of path, [`carina_core::kerf::FootprintSpeed`],
+//! since a point of tissue takes up energy for as long as the electrode takes to pass it):
 //! * the vaporized cross-section is `A = η·E'/e_v` (η = `efficiency`, e_v =
 //!   `vaporization_energy_j_per_m3`, the energy to heat water-rich tissue to 100 °C and boil
 //!   it, ≈ 2.6 GJ/m³), and the kerf radius is `r_k = √(r_e² + A/π)` around the swept segment

@@ -71,8 +71,9 @@ pub struct CutRecord {
     pub tumor_severed_mm3: f64,
 }
 
-/// The voxel tissue model of one ex-vivo CAO phantom.
-#[derive(Debug, Clone)]
+/// The voxel tissue model of one ex-vivo CAO phantom. Models are equal when their state is
+/// (the column-top cache is derived from the grid and never differs between equal grids).
+#[derive(Debug, Clone, PartialEq)]
 pub struct TissueModel {
     pub(crate) config: TissueConfig,
     pub(crate) seed: u64,
@@ -87,21 +88,6 @@ pub struct TissueModel {
     pub(crate) kerf_bottom: Vec<u16>,
     /// Each main-grid column's highest tissue voxel (a cache of `grid`).
     pub(crate) tops: ColumnTops,
-}
-
-/// Models are equal when their state is; the column-top cache is derived from the grid.
-impl PartialEq for TissueModel {
-    fn eq(&self, o: &Self) -> bool {
-        self.config == o.config
-            && self.seed == o.seed
-            && self.geometry == o.geometry
-            && self.grid == o.grid
-            && self.flap == o.flap
-            && self.initial_counts == o.initial_counts
-            && self.cuts == o.cuts
-            && self.pending == o.pending
-            && self.kerf_bottom == o.kerf_bottom
-    }
 }
 
 impl TissueModel {

@@ -14,6 +14,14 @@ pub(crate) struct ColumnTops {
     all_stale: bool,
 }
 
+/// A cache is no part of its model's state: any two are equal, so that the model's equality
+/// (derived) compares the grid, not how much of the cache has been computed.
+impl PartialEq for ColumnTops {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 impl ColumnTops {
     /// A record to be computed in full on first read.
     pub(crate) fn unknown() -> Self {

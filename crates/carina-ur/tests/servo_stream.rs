@@ -89,11 +89,20 @@ fn the_arm_moves_evenly_when_commands_and_controller_cycles_beat() {
         speeds.len()
     );
     assert!((mean - nominal).abs() < 0.02 * nominal, "mean {mean}");
-    // A target reached before the next arrives would read as a step at rest (speed 0) and
-    // then one at twice the speed.
+    // A target reached before the next arrives reads as a step at rest (speed 0) and then
+    // one at twice the speed. With 125 Hz commands on a 240 Hz controller that happens
+    // about every other step, so a beat shows as a large share of steps out of band. A
+    // loaded test machine may still hold the host's thread past the servo lead now and then
+    // (the CI has seen one such step in 239): a scheduling hiccup, not a beat, so a few
+    // are allowed.
+    let uneven = speeds
+        .iter()
+        .filter(|v| !(0.5 * nominal..1.5 * nominal).contains(*v))
+        .count();
     assert!(
-        min > 0.5 * nominal && max < 1.5 * nominal,
-        "min {min}, max {max} rad/s"
+        uneven * 50 <= speeds.len(),
+        "{uneven} of {} steps out of band (min {min}, max {max} rad/s)",
+        speeds.len()
     );
 }
 

@@ -10,6 +10,7 @@ use super::{ArmId, Owner, SimArmState, SimCell, SimOptions};
 use crate::robot::{PhysRobot, RobotSpec, TOOL_PREFIX, merge_tool, read_urdf};
 use crate::robot_mesh::{load_meshes, scene_mesh_search};
 use crate::{Result, SimError};
+use carina_core::kerf::FootprintSpeed;
 use carina_core::scene::Scene;
 use carina_core::{Pose, pose::pose_from_xyz_rpy};
 use carina_kinematics::ArmModel;
@@ -285,6 +286,7 @@ impl SimCell {
             last_tip_world: None,
             last_energized_tip_in_trachea: None,
             slow_energized_s: 0.0,
+            footprint: FootprintSpeed::for_cautery(&scene.cautery),
             tip_track: None,
             samples: None,
             lateral_load_n: 0.0,

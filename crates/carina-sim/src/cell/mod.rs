@@ -16,6 +16,7 @@ pub use hooks::{PairFilter, adjacent_links};
 pub use samples::CellSample;
 
 use crate::robot::{PhysRobot, ServoGains};
+use carina_core::kerf::FootprintSpeed;
 use carina_core::scene::{CauteryConfig, InjectedErrors};
 use carina_core::{JointLimits, JointState, Pose};
 use carina_kinematics::{ArmModel, q6};
@@ -193,6 +194,8 @@ pub struct SimCell {
     last_energized_tip_in_trachea: Option<Point3<f64>>,
     /// How long the energized tip has been slower than the kerf model's clamp (s).
     slow_energized_s: f64,
+    /// The energized tip's speed over its electrode's footprint, for the kerf model.
+    footprint: FootprintSpeed,
     tip_track: Option<Vec<(f64, Point3<f64>)>>,
     /// Configuration samples for a recording ([`SimCell::record_samples`]).
     samples: Option<samples::SampleTrack>,

@@ -211,16 +211,20 @@ impl SimCell {
         let energized = self.power_w > 0.0 && self.fault(ArmId::Ur10e).is_none();
         if !energized {
             self.slow_energized_s = 0.0;
+            self.footprint.clear();
             return Ok(());
         }
-        let speed = (tip_t - prev_t).norm() / self.dt_s;
+        let path_m = (tip_t - prev_t).norm();
+        let speed = path_m / self.dt_s;
         // A tip at rest (before the cut moves off, after it stops, until the power is off)
         // burns by how long it dwells, not as a 10 s dwell per step.
-        if speed < MIN_SPEED_M_PER_S {
+        let speed = if speed < MIN_SPEED_M_PER_S {
             self.slow_energized_s += self.dt_s;
+            speed
         } else {
             self.slow_energized_s = 0.0;
-        }
+            self.footprint.push(path_m, self.dt_s)
+        };
         let active_m = self.cautery_cfg.active_length_m;
         let speed = dwell_speed_m_per_s(speed, self.slow_energized_s, active_m);
         let report = self.tissue.ablate_segment(

@@ -117,8 +117,17 @@ impl Run<'_, '_> {
         })
         .in_stage(S)?;
 
+        // The tip's pose comes from the joints, so the arm must hold it for the whole
+        // exposure: a motion succeeds while the arm still creeps onto its last sample (in
+        // the rehearsal 0.2 mm of tool travel during the capture, the size of what the check
+        // measures). The joints read once it is still, just before the trigger, are the
+        // exposure's.
+        let q = safety::guarded(cautery, &[arm], || {
+            carina_hal::sequence::wait_until_still(arm, clock, stop)
+        })
+        .in_stage(S)?
+        .positions_rad;
         let frame = self.dev.camera.capture().in_stage(S)?;
-        let q = arm.joint_state().in_stage(S)?.positions_rad;
         let q: [f64; 6] = q
             .as_slice()
             .try_into()
