@@ -40,19 +40,28 @@ struct Running {
 }
 
 /// Starts `carina rehearse` on ephemeral ports of `ip_a`/`ip_b` and waits until it serves.
-fn rehearse(scene: &Path, out: &Path, ips: (&str, &str), extra: &[&str]) -> Running {
+/// The six-cut comparison's watchdog and state timeout (ms): generous, as a loaded 2-core
+/// machine may stall a process; it only bounds how soon a fault would be seen.
+const TIMEOUT_MS: u64 = 250;
+
+/// The fault tests' (ms): #19's target is the cautery off within 50 ms of a fault, and a
+/// silent link is seen only when a timeout runs out.
+const FAULT_TIMEOUT_MS: u64 = 40;
+
+fn rehearse(
+    scene: &Path,
+    out: &Path,
+    ips: (&str, &str),
+    timeout_ms: u64,
+    extra: &[&str],
+) -> Running {
     let mut child = Command::new(env!("CARGO_BIN_EXE_carina"))
         .arg("rehearse")
         .arg(scene)
         .arg("--out")
         .arg(out)
-        .args([
-            "--seconds",
-            "600",
-            "--ephemeral-ports",
-            "--timeout-ms",
-            "250",
-        ])
+        .args(["--seconds", "600", "--ephemeral-ports", "--timeout-ms"])
+        .arg(timeout_ms.to_string())
         .args(["--ur10e-ip", ips.0, "--ur5-ip", ips.1])
         .args(extra)
         .current_dir(root())
@@ -124,6 +133,7 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
         &scene,
         &dir.path().join("reh"),
         ("127.0.0.51", "127.0.0.52"),
+        TIMEOUT_MS,
         &["--trial-out", trial.to_str().unwrap()],
     );
     let (ok, log) = trial_ur(
@@ -184,7 +194,13 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
 fn faulted(fault: &str, ips: (&str, &str), cuts: u32) -> (String, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let scene = fast_scene(dir.path());
-    let r = rehearse(&scene, &dir.path().join("reh"), ips, &["--inject", fault]);
+    let r = rehearse(
+        &scene,
+        &dir.path().join("reh"),
+        ips,
+        FAULT_TIMEOUT_MS,
+        &["--inject", fault],
+    );
     let (ok, log) = trial_ur(
         &dir.path().join("reh/cell.toml"),
         &dir.path().join("trial"),
@@ -213,6 +229,12 @@ fn faulted(fault: &str, ips: (&str, &str), cuts: u32) -> (String, serde_json::Va
     (log, report)
 }
 
+/// How soon (sim s) the cautery must be off after a fault that only a timeout reveals: the
+/// timeout, plus 25 ms for a controller cycle, a command period and a loaded machine.
+fn fault_bound_s() -> f64 {
+    FAULT_TIMEOUT_MS as f64 * 1e-3 + 0.025
+}
+
 #[test]
 fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -223,11 +245,12 @@ fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
         assert_eq!(rec["cautery_was_on"], true, "{report}");
         let off_s = rec["cautery_off_after_s"].as_f64().unwrap();
         // A protective stop is in the next state packet; a late packet is noticed at the
-        // host's state timeout (the cell file's 250 ms here).
+        // host's state timeout. The margin over the timeout is for a loaded machine; the
+        // note reports the times measured.
         let bound_s = if fault.starts_with("protective") {
             0.05
         } else {
-            0.3
+            fault_bound_s()
         };
         assert!(
             off_s < bound_s,
@@ -248,7 +271,10 @@ fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
     let off_s = report["injections"][0]["cautery_off_after_s"]
         .as_f64()
         .unwrap();
-    assert!(off_s < 0.3, "cautery off {off_s} s after the link dropped");
+    assert!(
+        off_s < fault_bound_s(),
+        "cautery off {off_s} s after the link dropped"
+    );
     let speed = report["injections"][0]["ur10e_speed_after_0_5_s_rad_per_s"]
         .as_f64()
         .unwrap();
