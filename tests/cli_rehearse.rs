@@ -39,7 +39,6 @@ struct Running {
     out: PathBuf,
 }
 
-/// Starts `carina rehearse` on ephemeral ports of `ip_a`/`ip_b` and waits until it serves.
 /// The six-cut comparison's watchdog and state timeout (ms): generous, as a loaded 2-core
 /// machine may stall a process; it only bounds how soon a fault would be seen.
 const TIMEOUT_MS: u64 = 250;
@@ -48,6 +47,8 @@ const TIMEOUT_MS: u64 = 250;
 /// silent link is seen only when a timeout runs out.
 const FAULT_TIMEOUT_MS: u64 = 40;
 
+/// Starts `carina rehearse` on ephemeral ports of the two `ips` and waits until it serves;
+/// `timeout_ms` is its watchdog and state timeout.
 fn rehearse(
     scene: &Path,
     out: &Path,

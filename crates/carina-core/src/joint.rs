@@ -29,6 +29,13 @@ pub struct JointState {
 }
 
 impl JointState {
+    /// The fastest joint's speed, `max |q̇_i|` (rad/s; 0 for no joints).
+    pub fn fastest_rad_per_s(&self) -> f64 {
+        self.velocities_rad_per_s
+            .iter()
+            .fold(0.0, |m, v| m.max(v.abs()))
+    }
+
     /// A state at rest at the given positions.
     pub fn at_rest(positions_rad: Vec<f64>, timestamp_s: f64) -> Self {
         let n = positions_rad.len();

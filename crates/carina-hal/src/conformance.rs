@@ -132,7 +132,7 @@ fn wait_at_rest(
     let mut last: Option<Vec<f64>> = None;
     loop {
         let s = ok_or("arm.joint_state", arm.joint_state())?;
-        let reported = max_abs(s.velocities_rad_per_s.iter().copied());
+        let reported = s.fastest_rad_per_s();
         let seen = last
             .as_ref()
             .map(|q| max_diff(q, &s.positions_rad) / cfg.poll.as_secs_f64());

@@ -31,22 +31,15 @@ pub fn run_motion_until(
     margin: Duration,
     interrupt: &Interrupt,
 ) -> Result<Vec<f64>> {
-    let interrupted = || {
-        let _ = arm.stop();
-        Err(HalError::Interrupted(format!(
-            "{}: stop requested; the arm was stopped",
-            arm.name()
-        )))
-    };
     if interrupt.is_raised() {
-        return interrupted();
+        return Err(stopped_on_request(arm));
     }
     let id = arm.send_trajectory(trajectory)?;
     let budget = Duration::from_secs_f64(trajectory.duration_s()) + margin;
     let start = clock.now();
     loop {
         if interrupt.is_raised() {
-            return interrupted();
+            return Err(stopped_on_request(arm));
         }
         match arm.motion_status(id)? {
             MotionStatus::Succeeded => return Ok(arm.joint_state()?.positions_rad),
@@ -95,17 +88,10 @@ pub fn wait_until_still(
     let start = clock.now();
     loop {
         if interrupt.is_raised() {
-            let _ = arm.stop();
-            return Err(HalError::Interrupted(format!(
-                "{}: stop requested; the arm was stopped",
-                arm.name()
-            )));
+            return Err(stopped_on_request(arm));
         }
         let s = arm.joint_state()?;
-        let fastest = s
-            .velocities_rad_per_s
-            .iter()
-            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        let fastest = s.fastest_rad_per_s();
         if fastest <= STILL_SPEED_RAD_PER_S {
             return Ok(s);
         }
@@ -118,4 +104,13 @@ pub fn wait_until_still(
         }
         clock.sleep(POLL);
     }
+}
+
+/// Stops `arm` on a stop request and says so.
+fn stopped_on_request(arm: &dyn Arm) -> HalError {
+    let _ = arm.stop();
+    HalError::Interrupted(format!(
+        "{}: stop requested; the arm was stopped",
+        arm.name()
+    ))
 }
