@@ -39,12 +39,13 @@ struct Running {
     out: PathBuf,
 }
 
-/// The six-cut comparison's watchdog and state timeout (ms): generous, as a loaded 2-core
-/// machine may stall a process; it only bounds how soon a fault would be seen.
+/// The six-cut comparison's watchdog and state timeout (ms), and the fault tests' where the
+/// fault shows without one running out: generous, as a loaded 2-core machine may stall a
+/// process; it only bounds how soon a silent link would be seen.
 const TIMEOUT_MS: u64 = 250;
 
-/// The fault tests' (ms): #19's target is the cautery off within 50 ms of a fault, and a
-/// silent link is seen only when a timeout runs out.
+/// The late-packet and dropped-link tests' (ms): #19's target is the cautery off within 50 ms
+/// of a fault, and a silent link is seen only when a timeout runs out.
 const FAULT_TIMEOUT_MS: u64 = 40;
 
 /// Starts `carina rehearse` on ephemeral ports of the two `ips` and waits until it serves;
@@ -190,44 +191,70 @@ fn a_six_cut_ur_trial_against_the_rehearsal_cuts_as_the_sim_trial_does() {
     );
 }
 
-/// A one-cut trial against a rehearsal that injects `fault`; the trial must not complete,
-/// and the rehearsal's record of the fault is returned.
-fn faulted(fault: &str, ips: (&str, &str), cuts: u32) -> (String, serde_json::Value) {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = fast_scene(dir.path());
-    let r = rehearse(
-        &scene,
-        &dir.path().join("reh"),
-        ips,
-        FAULT_TIMEOUT_MS,
-        &["--inject", fault],
-    );
-    let (ok, log) = trial_ur(
-        &dir.path().join("reh/cell.toml"),
-        &dir.path().join("trial"),
-        cuts,
-        &"a\ny\n".repeat(cuts as usize),
-    );
-    let report = r.end();
-    assert!(!ok, "the trial completed despite {fault}: {log}");
-    let rec = report["injections"][0].clone();
-    assert!(
-        rec.is_object(),
-        "{fault} was never injected: {report}\n{log}"
-    );
-    // Safe at the end: the sim's cautery off, the arm still.
-    assert!(
-        rec["cautery_off_after_s"].is_number(),
-        "cautery never went off after {fault}: {report}"
-    );
-    assert_eq!(report["final_power_w"], 0.0, "{report}");
-    let speed = report["final_ur10e_speed_rad_per_s"].as_f64().unwrap();
-    assert!(
-        speed < 1e-3,
-        "the UR10e still moves at {speed} rad/s at the end"
-    );
-    eprintln!("{fault}: {rec}");
-    (log, report)
+/// How many times a fault case is run when the trial trips before the fault is injected.
+const ATTEMPTS: u32 = 4;
+
+/// A one-cut trial against a rehearsal that injects `fault`, its watchdog and state timeout
+/// `timeout_ms`; the trial must not complete, and the rehearsal's record of the fault is
+/// returned.
+///
+/// With a timeout of a few tens of milliseconds, a machine that holds a process back that
+/// long (a loaded 2-core CI runner did, once, for 56 ms) trips the link before the fault is
+/// due. That trip is itself checked to end safe, then the case is run again: it says
+/// nothing about the injected fault.
+fn faulted(
+    fault: &str,
+    ips: (&str, &str),
+    cuts: u32,
+    timeout_ms: u64,
+) -> (String, serde_json::Value) {
+    for attempt in 1..=ATTEMPTS {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = fast_scene(dir.path());
+        let r = rehearse(
+            &scene,
+            &dir.path().join("reh"),
+            ips,
+            timeout_ms,
+            &["--inject", fault],
+        );
+        let (ok, log) = trial_ur(
+            &dir.path().join("reh/cell.toml"),
+            &dir.path().join("trial"),
+            cuts,
+            &"a\ny\n".repeat(cuts as usize),
+        );
+        let report = r.end();
+        assert!(!ok, "the trial completed despite {fault}: {log}");
+        // Safe at the end, whatever ended it: the sim's cautery off, the arm still.
+        assert_eq!(report["final_power_w"], 0.0, "{report}");
+        let speed = report["final_ur10e_speed_rad_per_s"].as_f64().unwrap();
+        assert!(
+            speed < 1e-3,
+            "the UR10e still moves at {speed} rad/s at the end"
+        );
+        let rec = report["injections"][0].clone();
+        if !rec.is_object() {
+            let tripped = !report["watchdog_trips"].as_array().unwrap().is_empty()
+                || log.contains("no state packet");
+            assert!(
+                tripped && attempt < ATTEMPTS,
+                "{fault} was never injected (attempt {attempt}): {report}\n{log}"
+            );
+            eprintln!(
+                "{fault}: attempt {attempt} tripped on a stalled process before the fault \
+                 (ended safe); running it again"
+            );
+            continue;
+        }
+        assert!(
+            rec["cautery_off_after_s"].is_number(),
+            "cautery never went off after {fault}: {report}"
+        );
+        eprintln!("{fault}: {rec}");
+        return (log, report);
+    }
+    unreachable!("the last attempt returns or fails")
 }
 
 /// How soon (sim s) the cautery must be off after a fault that only a timeout reveals: the
@@ -240,8 +267,13 @@ fn fault_bound_s() -> f64 {
 fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let ips = ("127.0.0.53", "127.0.0.54");
-    for fault in ["protective-stop@1+1", "late-packet:600@1+1"] {
-        let (log, report) = faulted(fault, ips, 1);
+    // A protective stop is in the next state packet, whatever the timeouts; a late packet is
+    // seen when the host's state timeout runs out.
+    for (fault, timeout_ms) in [
+        ("protective-stop@1+1", TIMEOUT_MS),
+        ("late-packet:600@1+1", FAULT_TIMEOUT_MS),
+    ] {
+        let (log, report) = faulted(fault, ips, 1, timeout_ms);
         let rec = &report["injections"][0];
         assert_eq!(rec["cautery_was_on"], true, "{report}");
         let off_s = rec["cautery_off_after_s"].as_f64().unwrap();
@@ -266,7 +298,7 @@ fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
     }
     // A dropped link: the host cannot reach the controller any more; the control program's
     // watchdog switches the output off.
-    let (log, report) = faulted("drop-connection@1+1", ips, 1);
+    let (log, report) = faulted("drop-connection@1+1", ips, 1, FAULT_TIMEOUT_MS);
     let trips = report["watchdog_trips"].as_array().unwrap();
     assert!(!trips.is_empty(), "no watchdog trip: {report}\n{log}");
     let off_s = report["injections"][0]["cautery_off_after_s"]
@@ -284,6 +316,6 @@ fn injected_faults_end_the_ur_trial_with_the_cautery_off_and_the_arm_still() {
         "the UR10e moves at {speed} rad/s 0.5 s after the link dropped"
     );
     // A camera that never writes: the next imaging times out with nothing energised.
-    let (log, _) = faulted("camera-silent@1+0", ips, 2);
+    let (log, _) = faulted("camera-silent@1+0", ips, 2, TIMEOUT_MS);
     assert!(log.contains("capture") || log.contains("camera"), "{log}");
 }
