@@ -75,9 +75,11 @@ def start_rehearsal(bin_, scene, out):
     fast = out / "scenes" / "fast.toml"
     fast.write_text(text)
     reh = out / "rehearsal"
+    # The flow is the console's, not how soon a lost link is seen: a 1 s watchdog and state
+    # timeout clears the few-hundred-millisecond freezes of a shared VM (tests/cli_rehearse.rs).
     proc = subprocess.Popen(
         [bin_, "rehearse", str(fast), "--out", str(reh), "--seconds", "900", "--ephemeral-ports",
-         "--timeout-ms", "250", "--ur10e-ip", "127.0.0.61", "--ur5-ip", "127.0.0.62"],
+         "--timeout-ms", "1000", "--ur10e-ip", "127.0.0.61", "--ur5-ip", "127.0.0.62"],
         stdout=subprocess.PIPE, stderr=open(out / "rehearsal.log", "w"), text=True, cwd=root)
     CHILDREN.append(proc)
     line = proc.stdout.readline()
