@@ -14,9 +14,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+/// Late steps the test clock makes up back to back (more are dropped): the rehearsal's
+/// physics loop's `MAX_CATCH_UP` (`carina-trial`, `rehearse/run.rs`), which this clock stands
+/// for.
+const MAX_CATCH_UP: u32 = 2;
+
 /// Steps `f` every `dt_s` of controller time, `slowdown` times slower than real time,
 /// recording the base joint's commanded position after each step, until `stop`. Like the
-/// rehearsal's physics loop, it makes up at most two late steps back to back and drops the
+/// rehearsal's physics loop, it makes up at most [`MAX_CATCH_UP`] late steps and drops the
 /// rest, so a held thread pauses the controller's clock rather than racing it. Also returns
 /// the longest the thread was held past a step's due time (s).
 fn clock(
@@ -36,7 +41,7 @@ fn clock(
                 std::thread::sleep(due - now);
             } else {
                 held_s = held_s.max((now - due).as_secs_f64());
-                if now - due > 2 * period {
+                if now - due > MAX_CATCH_UP * period {
                     due = now;
                 }
             }
