@@ -4,12 +4,14 @@
 //! collider refreshing as the kerf opens, tip tracking recorded — the resect stage of a trial
 //! without the workflow. dt from the scene (1/240 s), one thread.
 //!
-//! Prints the ratio measured directly over one 8 mm pass (the first pass cuts fresh tissue),
-//! then criterion times single steps of back-and-forth passes.
+//! For both joint models (`[sim] joints`: the default `kinematic`, and the rapier multibody
+//! `dynamic`) it prints the ratio measured directly over one 8 mm pass from a fresh cell (the
+//! first pass cuts fresh tissue) and their quotient, then criterion times single steps of
+//! back-and-forth passes.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use carina_core::Pose;
-use carina_core::scene::Scene;
+use carina_core::scene::{JointModel, Scene};
 use carina_hal::MotionStatus;
 use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_sim::{ArmId, SimCell};
@@ -45,10 +47,12 @@ fn line(cell: &SimCell, d_world: Vector3<f64>) -> carina_core::Trajectory {
     cartesian_line(&kin, &start, &end, &q, &CartesianLineSpec::default()).unwrap()
 }
 
-/// model_1's cell with the electrode 3 mm deep in the tumor at the start of a pass, energized.
-fn cell_in_the_tumor() -> SimCell {
+/// model_1's cell, its joints moved by `joints`, with the electrode 3 mm deep in the tumor at
+/// the start of a pass, energized.
+fn cell_in_the_tumor(joints: JointModel) -> SimCell {
     let p = carina_core::fixtures::scene_path("model_1");
-    let scene = Scene::load(&p).unwrap();
+    let mut scene = Scene::load(&p).unwrap();
+    scene.sim.joints = joints;
     let mut cell = SimCell::from_scene(&scene).unwrap();
     let kin = cell.kinematics(ArmId::Ur10e).clone();
     let wfb = cell.world_from_base(ArmId::Ur10e);
@@ -111,8 +115,9 @@ fn cell_in_the_tumor() -> SimCell {
     cell
 }
 
-fn bench(c: &mut Criterion) {
-    let mut cell = cell_in_the_tumor();
+/// Runs one 8 mm pass from a fresh cell with `joints`; prints and returns simulated s per wall s.
+fn measured_pass(joints: JointModel) -> f64 {
+    let mut cell = cell_in_the_tumor(joints);
     let tumor0 = cell.tissue().volume_mm3(Material::Tumor);
     let pass = line(&cell, Vector3::new(0.0, PASS_M, 0.0));
     let id = cell.send_trajectory(ArmId::Ur10e, &pass).unwrap();
@@ -131,15 +136,21 @@ fn bench(c: &mut Criterion) {
         "{:?}",
         cell.events()
     );
+    let ratio = simulated / wall;
     println!(
-        "cutting real-time ratio (8 mm pass at 2 mm/s, 24 W, {removed:.1} mm³ tumor removed): {simulated:.2} simulated s in {wall:.3} wall s = {:.1}x real time ({:.1} us/step)",
-        simulated / wall,
+        "cutting real-time ratio, {joints:?} joints (8 mm pass at 2 mm/s, 24 W, {removed:.1} mm³ tumor removed): {simulated:.2} simulated s in {wall:.3} wall s = {ratio:.1}x real time ({:.1} us/step)",
         wall / steps as f64 * 1e6
     );
-    // Single steps of back-and-forth passes (later passes widen the kerf).
-    let mut dir = -1.0;
+    ratio
+}
+
+/// Criterion: single steps of back-and-forth passes (later passes widen the kerf).
+fn bench_steps(c: &mut Criterion, joints: JointModel) {
+    let mut cell = cell_in_the_tumor(joints);
+    let mut dir = 1.0;
     let mut motion = None;
-    c.bench_function("cell_step_240hz_cutting", |b| {
+    let name = format!("cell_step_240hz_cutting_{joints:?}").to_lowercase();
+    c.bench_function(&name, |b| {
         b.iter(|| {
             let done =
                 motion.is_none_or(|id| cell.motion_status(ArmId::Ur10e, id).unwrap().is_terminal());
@@ -151,6 +162,17 @@ fn bench(c: &mut Criterion) {
             cell.step().unwrap()
         })
     });
+}
+
+fn bench(c: &mut Criterion) {
+    let dynamic = measured_pass(JointModel::Dynamic);
+    let kinematic = measured_pass(JointModel::Kinematic);
+    println!(
+        "kinematic / dynamic joints, same pass, same process: {:.2}x",
+        kinematic / dynamic
+    );
+    bench_steps(c, JointModel::Dynamic);
+    bench_steps(c, JointModel::Kinematic);
 }
 
 criterion_group! {

@@ -6,9 +6,11 @@
 //! frame links (`tool0`, the tool's `flange` and `tcp`) are dropped, which makes each
 //! multibody shorter and the step ~20 % faster. Moving joints are looked up by URDF name; the
 //! tool centre point is computed by forward kinematics of the URDF chain, not read from a
-//! body. Moving joints are driven by acceleration-based joint
-//! motors on `JointAxis::AngX` (revolute) / `LinX` (prismatic) — the loader maps each URDF axis
-//! to the joint's local x — with the URDF effort as the motor's force cap. Collision meshes
+//! body. Under the `dynamic` joint model (`[sim] joints`) moving joints are driven by
+//! acceleration-based joint motors on `JointAxis::AngX` (revolute) / `LinX` (prismatic) — the
+//! loader maps each URDF axis to the joint's local x — with the URDF effort as the motor's
+//! force cap; under the default `kinematic` one [`PhysRobot::move_to`] places them at their
+//! set-points each step and the multibody serves only for forward kinematics. Collision meshes
 //! are not left to the loader: see [`crate::robot_mesh`].
 
 use crate::convert::pose_to_rapier;
@@ -348,6 +350,38 @@ impl PhysRobot {
         }
         mb.forward_kinematics(bodies, true);
         mb.update_rigid_bodies(bodies, true);
+        Ok(())
+    }
+
+    /// Places the joints at `q` for one step of the kinematic joint model: the displacement
+    /// from the current joints, one forward kinematics of the chain, the link bodies moved
+    /// (velocities zero; their mass properties are left alone, as no dynamics read them).
+    pub fn move_to(&self, world: &mut PhysicsWorld, q: &[f64]) -> Result<()> {
+        let PhysicsWorld {
+            bodies,
+            multibody_joints,
+            ..
+        } = world;
+        let Some((mb, _)) = multibody_joints.get_mut(self.anchor) else {
+            return Err(SimError::Physics("robot multibody vanished".into()));
+        };
+        let mut disp = vec![0.0_f32; mb.ndofs()];
+        for (i, &id) in self.link_ids.iter().enumerate() {
+            let Some(link) = mb.link(id) else {
+                return Err(SimError::Physics(format!("missing multibody link {id}")));
+            };
+            let current = link.joint().coords()[self.coord(i)];
+            disp[link.assembly_id()] = q[i] as Real - current;
+        }
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(bodies, true);
+        // Writing each link's pose through `set_position` flags it as a user change, so
+        // rapier's collision detection moves the link's colliders with it.
+        for link in mb.links() {
+            if let Some(rb) = bodies.get_mut(link.rigid_body_handle()) {
+                rb.set_position(*link.local_to_world(), false);
+            }
+        }
         Ok(())
     }
 

@@ -3,7 +3,7 @@
 mod common;
 
 use carina_core::Pose;
-use carina_core::scene::{PoseError, Scene};
+use carina_core::scene::{JointModel, PoseError, Scene};
 use carina_hal::MotionStatus;
 use carina_kinematics::{CartesianLineSpec, cartesian_line, joint_trajectory};
 use carina_sim::{ArmId, SimCell};
@@ -47,9 +47,11 @@ fn line_along_y(scene: &Scene, length_m: f64) -> (SimCell, Pose, Pose, carina_co
     (cell, start, end, traj)
 }
 
-#[test]
-fn cartesian_line_at_2_mm_per_s_stays_within_0_1_mm() {
-    let scene = common::scene("model_1");
+/// The tip's worst perpendicular deviation from the 20 mm line at 2 mm/s and its final error
+/// (m), with the joints moved by `joints`.
+fn line_errors(joints: JointModel) -> (f64, f64) {
+    let mut scene = common::scene("model_1");
+    scene.sim.joints = joints;
     let (mut cell, start, end, traj) = line_along_y(&scene, 0.020);
     let world_from_base = cell.world_from_base(ArmId::Ur10e);
     assert!(
@@ -71,18 +73,37 @@ fn cartesian_line_at_2_mm_per_s_stays_within_0_1_mm() {
         .fold(0.0, f64::max);
     let end_err = (track.last().unwrap().1 - b).norm();
     println!(
-        "FIGURE tracking: 20 mm line at 2 mm/s, dt {:.5} s, {} substeps: max perpendicular deviation {:.4} mm, final error {:.4} mm over {} samples",
+        "FIGURE tracking: {joints:?} joints, 20 mm line at 2 mm/s, dt {:.5} s, {} substeps: max perpendicular deviation {:.4} mm, final error {:.4} mm over {} samples",
         cell.dt_s(),
         scene.sim.substeps,
         max_dev * 1e3,
         end_err * 1e3,
         track.len()
     );
-    assert!(max_dev < 1e-4, "max deviation {:.4} mm", max_dev * 1e3);
-    assert!(end_err < 1e-4, "final error {:.4} mm", end_err * 1e3);
-    // Tracking error exists (the arm is physical, not kinematic).
-    assert!(max_dev > 1e-8);
     assert!(cell.events().is_empty(), "{:?}", cell.events());
+    (max_dev, end_err)
+}
+
+/// #17's fidelity bound: the tip within 0.02 mm of the 2 mm/s line under both joint models.
+#[test]
+fn cartesian_line_at_2_mm_per_s_stays_within_0_02_mm() {
+    for joints in [JointModel::Kinematic, JointModel::Dynamic] {
+        let (max_dev, end_err) = line_errors(joints);
+        assert!(
+            max_dev < 2e-5,
+            "{joints:?}: max deviation {:.4} mm",
+            max_dev * 1e3
+        );
+        assert!(
+            end_err < 2e-5,
+            "{joints:?}: final error {:.4} mm",
+            end_err * 1e3
+        );
+        if joints == JointModel::Dynamic {
+            // Tracking error exists (the multibody is physical, not placed).
+            assert!(max_dev > 1e-8);
+        }
+    }
 }
 
 /// The workflow's bookkeeping: the camera sees a world point `p` in its true optical frame;
@@ -190,9 +211,11 @@ fn follow(scene: &Scene, traj: &carina_core::Trajectory, servo: Option<bool>) ->
     cell.tip_track().iter().map(|(_, p)| *p).collect()
 }
 
-#[test]
-fn a_servoed_arm_with_velocity_feed_forward_follows_as_a_trajectory_does() {
-    let scene = common::scene("model_1");
+/// How far (m) the tip servoed every step to the trajectory's next sample strays from the
+/// tip following the trajectory itself, with and without velocity feed-forward.
+fn servo_vs_trajectory(joints: JointModel) -> (f64, f64) {
+    let mut scene = common::scene("model_1");
+    scene.sim.joints = joints;
     let (_, _, _, traj) = line_along_y(&scene, 0.010);
     let reference = follow(&scene, &traj, None);
     let worst = |track: &[Point3<f64>]| {
@@ -205,10 +228,23 @@ fn a_servoed_arm_with_velocity_feed_forward_follows_as_a_trajectory_does() {
     let with_ff = worst(&follow(&scene, &traj, Some(true)));
     let without = worst(&follow(&scene, &traj, Some(false)));
     eprintln!(
-        "servoed tip vs trajectory tip, worst over the move: {:.4} mm with velocity feed-forward, {:.4} mm without",
+        "{joints:?} joints: servoed tip vs trajectory tip, worst over the move: {:.4} mm with velocity feed-forward, {:.4} mm without",
         with_ff * 1e3,
         without * 1e3
     );
+    (with_ff, without)
+}
+
+#[test]
+fn a_servoed_arm_with_velocity_feed_forward_follows_as_a_trajectory_does() {
+    // Feed-forward is a property of the dynamic joint servo.
+    let (with_ff, without) = servo_vs_trajectory(JointModel::Dynamic);
     assert!(with_ff < 0.01e-3, "{with_ff} m");
     assert!(with_ff < without, "{with_ff} vs {without} m");
+    // The kinematic joints take each set-point itself: servoed or not, the same tip.
+    let (with_ff, without) = servo_vs_trajectory(JointModel::Kinematic);
+    assert!(
+        with_ff < 0.01e-3 && without < 0.01e-3,
+        "{with_ff} / {without} m"
+    );
 }

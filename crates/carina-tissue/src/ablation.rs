@@ -61,8 +61,10 @@ fn finite_point(p: &Point3<f64>) -> bool {
 
 /// Steps are coalesced into chunks of at most this many voxel edges of tip travel.
 pub const CHUNK_VOXELS: f64 = 0.5;
-/// Largest distance (m) of a step's start from the previous step's end, and of the pending
-/// chunk's end from the extended chord, for steps to be coalesced.
+/// Largest distance (m) of a step's start from the previous step's end, of the pending
+/// chunk's end from the extended chord, and between a step's kerf radius (and char
+/// thickness) and the chunk's, for steps to be coalesced: a chunk's swept surface lies within
+/// about this distance of its steps' union, three orders below the voxel edge.
 pub const COALESCE_TOL_M: f64 = 1e-6;
 
 /// A straight run of steps with identical settings not yet applied to the grid.
@@ -77,9 +79,20 @@ pub(crate) struct PendingSweep {
 }
 
 impl PendingSweep {
-    fn extends(&self, o: &PendingSweep) -> bool {
+    /// The kerf this chunk cuts with (its first step's settings).
+    fn kerf(&self) -> KerfModel {
+        KerfModel::new(self.power_w, self.speed_m_per_s, &self.cautery)
+    }
+
+    /// Whether step `o` (cutting with `o_kerf`) continues this chunk: the same power and
+    /// cautery, the kerf within [`COALESCE_TOL_M`] (the tool speed is a moving mean that
+    /// changes in its last digits every step), the same electrode direction, and a straight
+    /// continuation of the chord.
+    fn extends(&self, o: &PendingSweep, o_kerf: &KerfModel) -> bool {
+        let kerf = self.kerf();
         if self.power_w != o.power_w
-            || self.speed_m_per_s != o.speed_m_per_s
+            || (kerf.kerf_radius_m - o_kerf.kerf_radius_m).abs() > COALESCE_TOL_M
+            || (kerf.char_thickness_m - o_kerf.char_thickness_m).abs() > COALESCE_TOL_M
             || self.cautery != o.cautery
             || (self.axis - o.axis).norm() > 1e-4
             || (o.from - self.to).norm() > COALESCE_TOL_M
@@ -102,10 +115,11 @@ impl TissueModel {
     /// parameters other than power and speed come from `cautery`. Tissue in the retracted flap
     /// is ablated too (in its moved pose). The step is booked on the current cut.
     ///
-    /// Consecutive steps that continue the same straight motion with the same settings are
-    /// coalesced and applied in chunks of at most [`CHUNK_VOXELS`] voxel edges of tip travel
-    /// (the union of the steps' swept volumes is the chunk's swept volume, so the result is
-    /// the same): the grid may lag the tip by less than half a voxel until the chunk is full,
+    /// Consecutive steps that continue the same straight motion with the same power and a
+    /// kerf within [`COALESCE_TOL_M`] are coalesced and applied in chunks of at most
+    /// [`CHUNK_VOXELS`] voxel edges of tip travel (the chunk's swept volume, cut with its
+    /// first step's kerf, lies within that tolerance of the union of the steps'): the grid may
+    /// lag the tip by less than half a voxel until the chunk is full,
     /// the motion changes, or [`TissueModel::flush_ablation`], [`TissueModel::begin_cut`] or
     /// [`TissueModel::retract`] is called. The report holds this step's energy and whatever
     /// volume the call applied.
@@ -173,7 +187,7 @@ impl TissueModel {
             cautery: *cautery,
         };
         match &mut self.pending {
-            Some(p) if p.extends(&step) => p.to = tip_to,
+            Some(p) if p.extends(&step, &kerf) => p.to = tip_to,
             _ => {
                 report.add(&self.flush_ablation());
                 self.pending = Some(step);
@@ -201,7 +215,7 @@ impl TissueModel {
         let Some(p) = self.pending.take() else {
             return AblationReport::default();
         };
-        let kerf = KerfModel::new(p.power_w, p.speed_m_per_s, &p.cautery);
+        let kerf = p.kerf();
         let e2 = p.axis * p.cautery.active_length_m;
         let kr = kerf.kerf_radius_m;
         let cr = kr + kerf.char_thickness_m;

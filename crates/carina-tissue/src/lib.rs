@@ -43,8 +43,9 @@
 //!
 //! Work touches only the voxels in the bounding box of the swept volume (air voxels are
 //! skipped at the cost of one byte read), so cost scales with the swept volume, not the grid.
-//! Steps that continue one straight motion with the same settings are coalesced into chunks
-//! of ≤ half a voxel of tip travel (the same voxels as applying each step; the grid may lag the
+//! Steps that continue one straight motion with the same power and a kerf within 1 µm are
+//! coalesced into chunks of ≤ half a voxel of tip travel (the same voxels as applying each
+//! step, but for a voxel whose centre lies within 1 µm of the kerf's surface; the grid may lag the
 //! tip by < half a voxel until [`TissueModel::flush_ablation`], which `begin_cut`, `retract`,
 //! `summary` and the exports apply themselves). Zero power removes nothing.
 //!

@@ -330,6 +330,80 @@ fn coalesced_steps_apply_the_same_voxels_as_one_sweep() {
     assert!((stepped.cuts()[0].energy_j - single.cuts()[0].energy_j).abs() < 1e-6);
 }
 
+/// The sim's tool speed is a moving mean whose last digits change every step: steps whose
+/// kerf differs by far less than `COALESCE_TOL_M` still coalesce into the one sweep's voxels,
+/// and a speed change that moves the kerf by more than it ends the chunk.
+#[test]
+fn steps_with_a_jittering_speed_coalesce_and_a_kerf_change_ends_the_chunk() {
+    let sc = scene("model_1");
+    let c = sc.cautery;
+    let mut stepped = TissueModel::from_scene(&sc).unwrap();
+    let mut single = stepped.clone();
+    let z = -sc.tissue.trachea.inner_radius_m + 0.003;
+    let (a, b) = (Point3::new(0.001, -0.009, z), Point3::new(0.0013, 0.009, z));
+    let axis = pitched_axis(0.4939);
+    let n = ((b - a).norm() / (c.speed_m_per_s * common::DT_S)).ceil() as usize;
+    let mut removed = 0.0;
+    let mut flushed_mid_chunk = 0;
+    let chunk_m = carina_tissue::ablation::CHUNK_VOXELS * stepped.grid().voxel_size_m();
+    for s in 0..n {
+        let p0 = a + (b - a) * (s as f64 / n as f64);
+        let p1 = a + (b - a) * ((s + 1) as f64 / n as f64);
+        // ±1e-6 relative: the kerf radius moves by about half a nanometre.
+        let jitter = 1.0 + 1e-6 * if s % 2 == 0 { 1.0 } else { -1.0 };
+        let r = stepped
+            .ablate_segment(p0, p1, axis, c.power_w, c.speed_m_per_s * jitter, &c)
+            .unwrap();
+        removed += r.removed_total_mm3();
+        // A chunk is applied only once it holds half a voxel of travel.
+        let travelled = (p1 - a).norm();
+        if r.removed_total_mm3() > 0.0 && travelled < chunk_m {
+            flushed_mid_chunk += 1;
+        }
+    }
+    removed += stepped.flush_ablation().removed_total_mm3();
+    assert_eq!(
+        flushed_mid_chunk, 0,
+        "a jittering speed broke the first chunk"
+    );
+    let one = single
+        .ablate_segment(a, b, axis, c.power_w, c.speed_m_per_s, &c)
+        .unwrap()
+        .removed_total_mm3()
+        + single.flush_ablation().removed_total_mm3();
+    let differ = stepped
+        .grid()
+        .voxels()
+        .iter()
+        .zip(single.grid().voxels())
+        .filter(|(x, y)| x != y)
+        .count();
+    assert!(differ <= 2, "{differ} voxels differ");
+    assert!((removed - one).abs() <= 2.0 * stepped.grid().voxel_volume_mm3());
+
+    // Half the speed widens the kerf by far more than the tolerance: the pending step is
+    // applied before the slower one starts its own chunk.
+    let mut m = TissueModel::from_scene(&sc).unwrap();
+    let step = (b - a) / n as f64;
+    m.ablate_segment(a, a + step, axis, c.power_w, c.speed_m_per_s, &c)
+        .unwrap();
+    let r = m
+        .ablate_segment(
+            a + step,
+            a + step * 2.0,
+            axis,
+            c.power_w,
+            c.speed_m_per_s / 2.0,
+            &c,
+        )
+        .unwrap();
+    assert!(
+        r.removed_total_mm3() > 0.0,
+        "the first step was not applied"
+    );
+    assert!(m.has_pending_ablation());
+}
+
 #[test]
 fn random_models_are_valid_and_within_the_paper_ranges() {
     for seed in 0..500 {

@@ -268,8 +268,30 @@ impl CameraConfig {
 pub struct SimConfig {
     /// Physics time step (s).
     pub dt_s: f64,
-    /// Solver substeps per step.
+    /// Solver substeps per step (the `dynamic` joint model only).
     pub substeps: u32,
+    /// How the arms' and the gripper's joints follow their servo set-points.
+    pub joints: JointModel,
+}
+
+/// How the simulated joints follow their servo set-points.
+///
+/// A UR arm under `servoj` is a stiff position servo: its joints track the interpolated
+/// set-point to microns, and nothing in the cell pushes back on them (any contact of an arm is
+/// a fault that stops it). Both models keep every link's collider in the rapier world and run
+/// rapier's collision detection each step; they differ in what moves the links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointModel {
+    /// Each step the joints take the velocity-clamped set-point (a servo whose bandwidth is
+    /// far above the 1/`dt_s` step rate), the links are placed by forward kinematics of the
+    /// URDF chain, and only collision detection runs: no dynamics are integrated.
+    #[default]
+    Kinematic,
+    /// The links are a rapier multibody driven by acceleration-based joint motors
+    /// (stiffness 1e8 /s², damping 2e4 /s, the URDF effort as force cap), integrated with
+    /// gravity in `substeps` solver substeps.
+    Dynamic,
 }
 
 impl Default for SimConfig {
@@ -277,6 +299,7 @@ impl Default for SimConfig {
         Self {
             dt_s: 1.0 / 240.0,
             substeps: 4,
+            joints: JointModel::default(),
         }
     }
 }

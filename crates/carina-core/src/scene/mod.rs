@@ -12,8 +12,8 @@ mod procedure;
 mod tissue;
 
 pub use cell::{
-    ArmConfig, CameraConfig, CameraNoiseKind, CameraResolution, CameraSensorConfig, PoseConfig,
-    RobotsConfig, SimConfig,
+    ArmConfig, CameraConfig, CameraNoiseKind, CameraResolution, CameraSensorConfig, JointModel,
+    PoseConfig, RobotsConfig, SimConfig,
 };
 pub use procedure::{
     CauteryConfig, InjectedErrors, PlannerConfig, PoseError, SupervisorConfig, SupervisorPolicy,

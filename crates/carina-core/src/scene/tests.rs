@@ -159,4 +159,19 @@ fn defaults_fill_optional_tables() {
     assert!((s.planner.pitch_rad.to_degrees() - 28.3).abs() < 1e-9);
     assert_eq!(s.tissue.voxel_size_m, 0.00025);
     assert!(s.errors.hand_eye.is_zero());
+    assert_eq!(s.sim.joints, crate::scene::JointModel::Kinematic);
+}
+
+#[test]
+fn the_joint_model_is_read_and_a_bad_one_names_the_field() {
+    let text = model_1_text() + "\n[sim]\njoints = \"dynamic\"\n";
+    let s = Scene::parse_str(&text, Path::new("x.toml")).unwrap();
+    assert_eq!(s.sim.joints, crate::scene::JointModel::Dynamic);
+    let f = write_temp(&(model_1_text() + "\n[sim]\njoints = \"floppy\"\n"));
+    let err = Scene::load(f.path()).unwrap_err().to_string();
+    assert!(
+        err.contains("sim.joints") || err.contains("joints"),
+        "{err}"
+    );
+    assert!(err.contains("floppy") || err.contains("kinematic"), "{err}");
 }

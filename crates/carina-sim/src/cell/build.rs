@@ -263,6 +263,7 @@ impl SimCell {
             filter,
             owners,
             dt_s: scene.sim.dt_s,
+            joint_model: scene.sim.joints,
             step: 0,
             arms,
             gripper,

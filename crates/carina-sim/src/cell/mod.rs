@@ -168,6 +168,8 @@ pub struct SimCell {
     filter: PairFilter,
     owners: HashMap<ColliderHandle, Owner>,
     dt_s: f64,
+    /// How the joints follow their set-points (`scene.sim.joints`).
+    joint_model: carina_core::scene::JointModel,
     step: u64,
     arms: Vec<SimArmState>,
     gripper: PhysRobot,

@@ -5,6 +5,7 @@ use super::world::{tissue_collider, tissue_field};
 use super::{ArmId, Owner, SimCell, SimEvent};
 use crate::{Result, SimError};
 use carina_core::kerf::{MIN_SPEED_M_PER_S, dwell_speed_m_per_s};
+use carina_core::scene::JointModel;
 use carina_core::{Pose, Trajectory};
 use carina_hal::checks::{check_power, check_retraction, check_start};
 use carina_hal::{HalError, MotionId, MotionStatus};
@@ -18,20 +19,31 @@ const IMMERSION_SAMPLES: usize = 8;
 
 impl SimCell {
     /// Advances physics by one step of `dt_s`: servo set-points from the active trajectories,
-    /// rapier step, actual joints read back, limit and contact faults, then ablation along
+    /// the joints placed at them and rapier's collision detection (kinematic joints) or the
+    /// motors' targets set and a rapier step (dynamic joints), actual joints read back, limit and contact faults, then ablation along
     /// the actual tip track and (rate-limited) the tissue collider refresh.
     pub fn step(&mut self) -> Result<()> {
         let next = self.step + 1;
         let gains = self.options.gains;
+        let kinematic = self.joint_model == JointModel::Kinematic;
         for i in 0..self.arms.len() {
             let (q, qd) = self.arms[i].motion.setpoint(next, self.dt_s);
             let (q, qd) = clamp_velocity(&self.arms[i].limits.max_velocity_rad_per_s, q, qd);
             let arm = &self.arms[i];
-            arm.phys.set_targets(&mut self.world, &q, &qd, gains)?;
+            if kinematic {
+                arm.phys.move_to(&mut self.world, &q)?;
+            } else {
+                arm.phys.set_targets(&mut self.world, &q, &qd, gains)?;
+            }
         }
-        self.gripper
-            .set_targets(&mut self.world, &[self.gripper_q_m], &[0.0], gains)?;
-        self.world.step_with_events(&self.filter, &());
+        if kinematic {
+            self.gripper.move_to(&mut self.world, &[self.gripper_q_m])?;
+            self.world.detect_collisions(&self.filter, &());
+        } else {
+            self.gripper
+                .set_targets(&mut self.world, &[self.gripper_q_m], &[0.0], gains)?;
+            self.world.step_with_events(&self.filter, &());
+        }
         self.step = next;
         self.refresh_state()?;
         for i in 0..self.arms.len() {
