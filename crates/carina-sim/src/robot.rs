@@ -323,17 +323,26 @@ impl PhysRobot {
             .ok_or_else(|| SimError::Physics("robot multibody vanished".into()))
     }
 
-    /// Teleports the joints to `q` (at rest) and updates the link bodies.
-    pub fn set_positions(&self, world: &mut PhysicsWorld, q: &[f64]) -> Result<()> {
-        let current = self.positions(world)?;
+    /// The world's rigid bodies and this robot's multibody, borrowed together.
+    fn bodies_and_multibody<'w>(
+        &self,
+        world: &'w mut PhysicsWorld,
+    ) -> Result<(&'w mut RigidBodySet, &'w mut Multibody)> {
         let PhysicsWorld {
             bodies,
             multibody_joints,
             ..
         } = world;
-        let Some((mb, _)) = multibody_joints.get_mut(self.anchor) else {
-            return Err(SimError::Physics("robot multibody vanished".into()));
-        };
+        match multibody_joints.get_mut(self.anchor) {
+            Some((mb, _)) => Ok((bodies, mb)),
+            None => Err(SimError::Physics("robot multibody vanished".into())),
+        }
+    }
+
+    /// Teleports the joints to `q` (at rest) and updates the link bodies.
+    pub fn set_positions(&self, world: &mut PhysicsWorld, q: &[f64]) -> Result<()> {
+        let current = self.positions(world)?;
+        let (bodies, mb) = self.bodies_and_multibody(world)?;
         // The first forward kinematics fixes the root's dof count (a fixed root still counts
         // six before it).
         mb.forward_kinematics(bodies, true);
@@ -357,14 +366,7 @@ impl PhysRobot {
     /// from the current joints, one forward kinematics of the chain, the link bodies moved
     /// (velocities zero; their mass properties are left alone, as no dynamics read them).
     pub fn move_to(&self, world: &mut PhysicsWorld, q: &[f64]) -> Result<()> {
-        let PhysicsWorld {
-            bodies,
-            multibody_joints,
-            ..
-        } = world;
-        let Some((mb, _)) = multibody_joints.get_mut(self.anchor) else {
-            return Err(SimError::Physics("robot multibody vanished".into()));
-        };
+        let (bodies, mb) = self.bodies_and_multibody(world)?;
         let mut disp = vec![0.0_f32; mb.ndofs()];
         for (i, &id) in self.link_ids.iter().enumerate() {
             let Some(link) = mb.link(id) else {

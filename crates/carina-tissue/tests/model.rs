@@ -299,6 +299,16 @@ fn retraction_moves_only_severed_tissue_and_keeps_volume() {
     assert!(mesh.triangles.len() > 2 * pts.len());
 }
 
+/// How many voxels of `a`'s main grid differ from `b`'s.
+fn voxels_differing(a: &TissueModel, b: &TissueModel) -> usize {
+    a.grid()
+        .voxels()
+        .iter()
+        .zip(b.grid().voxels())
+        .filter(|(x, y)| x != y)
+        .count()
+}
+
 #[test]
 fn coalesced_steps_apply_the_same_voxels_as_one_sweep() {
     let sc = scene("model_1");
@@ -314,13 +324,7 @@ fn coalesced_steps_apply_the_same_voxels_as_one_sweep() {
         .ablate_segment(pts[0], pts[1], axis, c.power_w, c.speed_m_per_s, &c)
         .unwrap();
     let b = b.removed_total_mm3() + single.flush_ablation().removed_total_mm3();
-    let differ = stepped
-        .grid()
-        .voxels()
-        .iter()
-        .zip(single.grid().voxels())
-        .filter(|(x, y)| x != y)
-        .count();
+    let differ = voxels_differing(&stepped, &single);
     assert!(differ <= 2, "{differ} voxels differ");
     assert!(
         (a + tail - b).abs() <= 2.0 * stepped.grid().voxel_volume_mm3(),
@@ -371,13 +375,7 @@ fn steps_with_a_jittering_speed_coalesce_and_a_kerf_change_ends_the_chunk() {
         .unwrap()
         .removed_total_mm3()
         + single.flush_ablation().removed_total_mm3();
-    let differ = stepped
-        .grid()
-        .voxels()
-        .iter()
-        .zip(single.grid().voxels())
-        .filter(|(x, y)| x != y)
-        .count();
+    let differ = voxels_differing(&stepped, &single);
     assert!(differ <= 2, "{differ} voxels differ");
     assert!((removed - one).abs() <= 2.0 * stepped.grid().voxel_volume_mm3());
 

@@ -91,7 +91,8 @@ impl Owner {
 /// Options of the simulator that are not part of the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimOptions {
-    /// Joint servo gains.
+    /// Joint servo gains (the `dynamic` joint model only: kinematic joints take their
+    /// set-points).
     pub gains: ServoGains,
     /// Lateral drag of tissue on the electrode per metre of electrode inside tissue (N/m);
     /// with `errors.tool_compliance_m_per_n` it bends the tip.
