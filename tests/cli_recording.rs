@@ -94,12 +94,13 @@ fn a_trial_is_recorded_beside_its_summary_and_reads_back() {
         ("world/robots/cautery_tool/tcp/shape_0", "=", 2),
         ("world/robots/camera_mount/camera_body/shape_0", "=", 2),
         ("world/robots/gripper/gripper_jaw_left/shape_0", "=", 2),
-        // ... and the links as they move: the UR10e over every cut, the UR5 to its imaging
-        // pose, the gripper's carriage at each retraction
+        // ... and the links as they move: the UR10e over every cut, the gripper's carriage at
+        // each retraction; the UR5 images from where it stands and never moves, so its links
+        // are logged once (a still link is not logged again)
         ("world/robots/ur10e/wrist_3_link", ">=", 30 * cuts),
         ("world/robots/cautery_tool/tcp", ">=", 30 * cuts),
-        ("world/robots/ur5/wrist_3_link", ">=", 2),
-        ("world/robots/camera_mount/camera_body", ">=", 2),
+        ("world/robots/ur5/wrist_3_link", "=", 1),
+        ("world/robots/camera_mount/camera_body", "=", 1),
         ("world/robots/gripper/gripper_carriage", ">=", cuts),
     ]
     .iter()
