@@ -17,6 +17,7 @@ use crate::convert::pose_to_rapier;
 use crate::robot_mesh::{attach_meshes, loader_copy};
 use crate::{Result, SimError};
 use carina_core::Pose;
+use carina_core::scene::JointModel;
 use carina_kinematics::CollisionMeshes;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -362,9 +363,27 @@ impl PhysRobot {
         Ok(())
     }
 
+    /// One step's command under `joints`: kinematic joints are placed at `q`
+    /// ([`Self::move_to`]); dynamic ones get `q` and the feed-forward `qd` as their motors'
+    /// targets ([`Self::set_targets`]).
+    pub fn follow(
+        &self,
+        world: &mut PhysicsWorld,
+        joints: JointModel,
+        q: &[f64],
+        qd: &[f64],
+        gains: ServoGains,
+    ) -> Result<()> {
+        match joints {
+            JointModel::Kinematic => self.move_to(world, q),
+            JointModel::Dynamic => self.set_targets(world, q, qd, gains),
+        }
+    }
+
     /// Places the joints at `q` for one step of the kinematic joint model: the displacement
     /// from the current joints, one forward kinematics of the chain, the link bodies moved
-    /// (velocities zero; their mass properties are left alone, as no dynamics read them).
+    /// (their velocities and mass properties are left alone: no dynamics are integrated, so
+    /// nothing reads them).
     pub fn move_to(&self, world: &mut PhysicsWorld, q: &[f64]) -> Result<()> {
         let (bodies, mb) = self.bodies_and_multibody(world)?;
         let mut disp = vec![0.0_f32; mb.ndofs()];

@@ -170,8 +170,7 @@ fn the_joint_model_is_read_and_a_bad_one_names_the_field() {
     let f = write_temp(&(model_1_text() + "\n[sim]\njoints = \"floppy\"\n"));
     let err = Scene::load(f.path()).unwrap_err().to_string();
     assert!(
-        err.contains("sim.joints") || err.contains("joints"),
+        err.contains("sim.joints") && err.contains("floppy"),
         "{err}"
     );
-    assert!(err.contains("floppy") || err.contains("kinematic"), "{err}");
 }

@@ -20,29 +20,23 @@ const IMMERSION_SAMPLES: usize = 8;
 impl SimCell {
     /// Advances physics by one step of `dt_s`: servo set-points from the active trajectories,
     /// the joints placed at them and rapier's collision detection (kinematic joints) or the
-    /// motors' targets set and a rapier step (dynamic joints), actual joints read back, limit and contact faults, then ablation along
-    /// the actual tip track and (rate-limited) the tissue collider refresh.
+    /// motors' targets set and a rapier step (dynamic joints), actual joints read back, limit
+    /// and contact faults, then ablation along the actual tip track and (rate-limited) the
+    /// tissue collider refresh.
     pub fn step(&mut self) -> Result<()> {
         let next = self.step + 1;
-        let gains = self.options.gains;
-        let kinematic = self.joint_model == JointModel::Kinematic;
+        let (joints, gains) = (self.joint_model, self.options.gains);
         for i in 0..self.arms.len() {
             let (q, qd) = self.arms[i].motion.setpoint(next, self.dt_s);
             let (q, qd) = clamp_velocity(&self.arms[i].limits.max_velocity_rad_per_s, q, qd);
             let arm = &self.arms[i];
-            if kinematic {
-                arm.phys.move_to(&mut self.world, &q)?;
-            } else {
-                arm.phys.set_targets(&mut self.world, &q, &qd, gains)?;
-            }
+            arm.phys.follow(&mut self.world, joints, &q, &qd, gains)?;
         }
-        if kinematic {
-            self.gripper.move_to(&mut self.world, &[self.gripper_q_m])?;
-            self.world.detect_collisions(&self.filter, &());
-        } else {
-            self.gripper
-                .set_targets(&mut self.world, &[self.gripper_q_m], &[0.0], gains)?;
-            self.world.step_with_events(&self.filter, &());
+        self.gripper
+            .follow(&mut self.world, joints, &[self.gripper_q_m], &[0.0], gains)?;
+        match joints {
+            JointModel::Kinematic => self.world.detect_collisions(&self.filter, &()),
+            JointModel::Dynamic => self.world.step_with_events(&self.filter, &()),
         }
         self.step = next;
         self.refresh_state()?;
