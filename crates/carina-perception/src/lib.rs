@@ -6,9 +6,22 @@
 //! synthetic frames; see `models/README.md` for what it measures): the detector's boxes and
 //! scores are derived from its class-probability map ([`ClassMap::detect`]) and the segmenter
 //! returns the class pixels inside the prompt box ([`ClassMap::segment_in_box`]), so a box drawn
-//! by the supervisor changes the mask. Char (electrocautery) is its own class, neither tumor
-//! nor trachea (the paper lists char detected as tumor as a fault), and gripper and tool pixels
-//! are their own classes too, so they never enter the trachea mask.
+//! by the supervisor changes the mask. Gripper and tool pixels are classes of their own, so they
+//! never enter the trachea mask.
+//!
+//! # Char policy
+//!
+//! Char (tissue the electrocautery burnt) is **a class of its own, neither tumor nor trachea**.
+//! The paper reports char detected as tumor as a segmentation fault, and after the last cut the
+//! char is the cut surface left on the goal, not tumor still to remove. One policy holds
+//! everywhere the question arises:
+//! - labels: the camera renders char voxels with their own label id ([`carina_core::label`]);
+//! - training and evaluation: the model learns char as its own class, and the test set's tumor
+//!   masks are label 2 only (`models/README.md`);
+//! - segmentation and planning: the tumor mask holds tumor-class pixels only, so the planner's
+//!   tumor cloud never holds char;
+//! - ground truth in a simulated trial: the true tumor mask and box, which the simulated expert
+//!   draws and the trial scores IoU against, are the tumor label only (`carina-trial`).
 
 mod classmap;
 mod error;

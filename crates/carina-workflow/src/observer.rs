@@ -16,7 +16,11 @@ pub trait Observer {
     fn stage(&mut self, _cycle: u32, _stage: Stage) {}
     /// A snapshot was taken (`image` counts the snapshots of this cycle from 0).
     fn captured(&mut self, _cycle: u32, _image: u32, _frame: &RgbdFrame) {}
-    /// Segmentation finished with these boxes.
+    /// The detector returned `detections` (at most one box per class, its own boxes and
+    /// scores) for the snapshot just captured, before the supervisor reviews them.
+    fn detected(&mut self, _cycle: u32, _detections: &[LabeledBox]) {}
+    /// Segmentation finished with these boxes (the supervisor's where it replaced the
+    /// detector's).
     fn segmented(&mut self, _cycle: u32, _boxes: &[LabeledBox], _segmentation: &Segmentation) {}
     /// The surface was fitted and the cut (and the next one's prediction) planned.
     fn planned(
@@ -67,6 +71,11 @@ impl Observer for Observers<'_> {
         self.0
             .iter_mut()
             .for_each(|o| o.captured(cycle, image, frame));
+    }
+    fn detected(&mut self, cycle: u32, detections: &[LabeledBox]) {
+        self.0
+            .iter_mut()
+            .for_each(|o| o.detected(cycle, detections));
     }
     fn segmented(&mut self, cycle: u32, boxes: &[LabeledBox], segmentation: &Segmentation) {
         self.0

@@ -18,7 +18,9 @@ use carina_hal::{
 use carina_kinematics::ArmModel;
 use carina_perception::{Detector, Segmenter};
 use carina_planner::CellModel;
-use carina_workflow::{Devices, Ended, NoObserver, Perception, ProcedureConfig, Stage, run};
+use carina_workflow::{
+    Devices, Ended, NoObserver, Observer, Perception, ProcedureConfig, Stage, run,
+};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -316,6 +318,24 @@ fn go_until(
     perception: &LabelPerception,
     interrupt: &Interrupt,
 ) -> carina_workflow::Report {
+    go_observed(
+        rig,
+        camera,
+        supervisor,
+        perception,
+        interrupt,
+        &mut NoObserver,
+    )
+}
+
+fn go_observed(
+    rig: &Rig,
+    camera: &dyn RgbdCamera,
+    supervisor: &dyn Supervisor,
+    perception: &LabelPerception,
+    interrupt: &Interrupt,
+    observer: &mut dyn Observer,
+) -> carina_workflow::Report {
     let cell = CellModel {
         arm: &rig.kin,
         world_from_base: world_from_base(),
@@ -345,7 +365,7 @@ fn go_until(
         },
         &cell,
         &rig.cfg,
-        &mut NoObserver,
+        observer,
     )
     .unwrap()
 }
@@ -473,6 +493,78 @@ fn rejected_cut_reimages_and_drawn_boxes_are_used() {
     assert_eq!((c.images, c.rejections), (2, 1));
     assert!(c.boxes_from_supervisor);
     assert_eq!(report.interventions(), 2);
+}
+
+/// The boxes each hook saw, in call order: `(hook, cycle, boxes)`.
+#[derive(Default)]
+struct BoxLog(Vec<(&'static str, u32, Vec<LabeledBox>)>);
+
+impl Observer for BoxLog {
+    fn detected(&mut self, cycle: u32, detections: &[LabeledBox]) {
+        self.0.push(("detected", cycle, detections.to_vec()));
+    }
+    fn segmented(
+        &mut self,
+        cycle: u32,
+        boxes: &[LabeledBox],
+        _segmentation: &carina_perception::Segmentation,
+    ) {
+        self.0.push(("segmented", cycle, boxes.to_vec()));
+    }
+}
+
+#[test]
+fn observers_see_the_detectors_own_boxes_before_review_and_the_boxes_used_after() {
+    let frames = vec![scene(true)];
+    let perception = LabelPerception {
+        frames: frames.clone(),
+    };
+    let (_, labels) = &frames[0];
+    // The supervisor draws a tumor box twice the detector's width.
+    let mut wide = bbox(labels, 2).unwrap();
+    wide.max_x_px += wide.max_x_px - wide.min_x_px;
+    let drawn = vec![
+        LabeledBox {
+            class: DetectionClass::Trachea,
+            bbox: bbox(labels, 1).unwrap(),
+            score: 1.0,
+        },
+        LabeledBox {
+            class: DetectionClass::Tumor,
+            bbox: wide,
+            score: 1.0,
+        },
+    ];
+    let supervisor = ScriptedSupervisor::new([
+        Decision::Reject {
+            reason: "look again".into(),
+        },
+        Decision::ReplaceBoxes(drawn.clone()),
+        Decision::Approve,
+    ]);
+    let mut log = BoxLog::default();
+    let r = rig(1, None, 0.03);
+    let report = go_observed(
+        &r,
+        &camera_of(&frames),
+        &supervisor,
+        &perception,
+        &Interrupt::default(),
+        &mut log,
+    );
+    assert_eq!(report.ended, Ended::CutsDone, "{:?}", report.ended);
+    let hooks: Vec<&str> = log.0.iter().map(|(h, _, _)| *h).collect();
+    // One detection per snapshot (the rejected one and the one segmented), then segmentation.
+    assert_eq!(hooks, ["detected", "detected", "segmented"]);
+    for (_, cycle, boxes) in &log.0[..2] {
+        assert_eq!(*cycle, 0);
+        assert_eq!(boxes.len(), 2);
+        assert!(boxes.iter().all(|b| b.score == 0.9), "{boxes:?}");
+        let tumor = boxes.iter().find(|b| b.class == DetectionClass::Tumor);
+        assert_eq!(tumor.map(|b| b.bbox), bbox(labels, 2));
+    }
+    assert_eq!(log.0[2].2, drawn);
+    assert_eq!(report.cycles[0].detections, log.0[1].2);
 }
 
 #[test]

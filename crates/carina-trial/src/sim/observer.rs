@@ -134,23 +134,37 @@ impl Observer for TruthObserver<'_> {
         }
     }
 
-    fn segmented(&mut self, cycle: u32, boxes: &[LabeledBox], seg: &Segmentation) {
+    fn detected(&mut self, cycle: u32, detections: &[LabeledBox]) {
+        let Some(truth) = self.camera.latest() else {
+            return;
+        };
+        // The detector's own boxes, before the supervisor sees them: a class in view that it
+        // missed scores 0; one not in view is not scored.
+        let score = |class: DetectionClass| {
+            let det = box_of(detections, class);
+            let iou = truth
+                .bbox(class)
+                .map(|t| det.map_or(0.0, |d| box_iou(&t, &d.bbox)));
+            (iou, det.map(|d| d.score))
+        };
+        let (tr_iou, tr_score) = score(DetectionClass::Trachea);
+        let (tu_iou, tu_score) = score(DetectionClass::Tumor);
+        let r = self.truth(cycle);
+        r.trachea_box_iou = tr_iou;
+        r.tumor_box_iou = tu_iou;
+        r.trachea_score = tr_score;
+        r.tumor_score = tu_score;
+    }
+
+    fn segmented(&mut self, cycle: u32, _boxes: &[LabeledBox], seg: &Segmentation) {
         let Some(truth) = self.camera.latest() else {
             return;
         };
         let t_tr = truth.mask(DetectionClass::Trachea);
         let t_tu = truth.mask(DetectionClass::Tumor);
-        let b_tr = truth.bbox(DetectionClass::Trachea);
-        let b_tu = truth.bbox(DetectionClass::Tumor);
         let r = self.truth(cycle);
         r.trachea_mask_iou = mask_iou(&seg.trachea_mask, &t_tr);
         r.tumor_mask_iou = mask_iou(&seg.tumor_mask, &t_tu);
-        r.trachea_box_iou = b_tr
-            .zip(box_of(boxes, DetectionClass::Trachea))
-            .map(|(t, d)| box_iou(&t, &d.bbox));
-        r.tumor_box_iou = b_tu
-            .zip(box_of(boxes, DetectionClass::Tumor))
-            .map(|(t, d)| box_iou(&t, &d.bbox));
         let (tr, tu) = (r.trachea_mask_iou, r.tumor_mask_iou);
         if let Some(rec) = &self.recorder {
             // At the time the recording's own hook, earlier in the list, set.

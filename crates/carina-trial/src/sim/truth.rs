@@ -10,7 +10,6 @@ use std::sync::Mutex;
 
 const LABEL_TRACHEA: u8 = LabelClass::Trachea.id();
 const LABEL_TUMOR: u8 = LabelClass::Tumor.id();
-const LABEL_CHAR: u8 = LabelClass::Char.id();
 
 /// The label image of one capture.
 #[derive(Debug, Clone)]
@@ -23,12 +22,12 @@ pub struct Truth {
     pub label: Vec<u8>,
 }
 
-/// Which label ids make up a class: the tumor includes its charred surface (char forms only on
-/// tissue still attached to the tumor side of a kerf).
+/// Which label ids make up a class, under `carina-perception`'s char policy: char is its own
+/// class, so the tumor is the uncharred tumor only.
 fn labels_of(class: DetectionClass) -> &'static [u8] {
     match class {
         DetectionClass::Trachea => &[LABEL_TRACHEA],
-        DetectionClass::Tumor => &[LABEL_TUMOR, LABEL_CHAR],
+        DetectionClass::Tumor => &[LABEL_TUMOR],
     }
 }
 
@@ -124,7 +123,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn boxes_and_masks_follow_the_labels() {
+    fn boxes_and_masks_follow_the_labels_and_char_is_not_tumor() {
         // 4 × 3: trachea in column 0, tumor at (2, 1), char at (3, 2).
         let t = Truth {
             width_px: 4,
@@ -136,8 +135,11 @@ mod tests {
             .unwrap_or_else(|| panic!("tumor"));
         assert_eq!(
             (b.min_x_px, b.min_y_px, b.max_x_px, b.max_y_px),
-            (2.0, 1.0, 4.0, 3.0)
+            (2.0, 1.0, 3.0, 2.0),
+            "the char pixel at (3, 2) stays out of the tumor box"
         );
+        let tumor_px: Vec<bool> = t.label.iter().map(|&l| l == 2).collect();
+        assert_eq!(t.mask(DetectionClass::Tumor).data, tumor_px);
         assert_eq!(
             t.mask(DetectionClass::Trachea)
                 .data
@@ -147,6 +149,13 @@ mod tests {
             3
         );
         assert_eq!(t.boxes().len(), 2);
+        // Char left where the tumor was: no tumor box (the tumor is gone).
+        let charred = Truth {
+            label: vec![1, 0, 0, 0, 1, 0, 3, 0, 1, 0, 0, 3],
+            ..t.clone()
+        };
+        assert!(charred.bbox(DetectionClass::Tumor).is_none());
+        assert_eq!(charred.boxes().len(), 1);
         let empty = Truth {
             label: vec![0; 12],
             ..t

@@ -324,6 +324,7 @@ impl Run<'_, '_> {
                 .in_stage(Stage::Detection)?,
         );
         rec.detections = detections.clone();
+        self.observer.detected(cycle, &detections);
 
         self.enter(rec, Stage::SegmentationReview)?;
         let review = SegmentationReview {

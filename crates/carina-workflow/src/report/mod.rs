@@ -18,10 +18,16 @@ pub struct CycleTruth {
     pub trachea_mask_iou: Option<f64>,
     /// Mask IoU of the tumor segmentation with the true labels.
     pub tumor_mask_iou: Option<f64>,
-    /// Box IoU of the detector's trachea box with the true box.
+    /// Box IoU of the detector's own trachea box (before any supervisor correction) with the
+    /// true box; 0 when the trachea is in view and the detector found none.
     pub trachea_box_iou: Option<f64>,
-    /// Box IoU of the detector's tumor box with the true box.
+    /// Box IoU of the detector's own tumor box with the true box; 0 when a tumor is in view
+    /// and the detector found none.
     pub tumor_box_iou: Option<f64>,
+    /// The detector's score of its trachea box, if it found one.
+    pub trachea_score: Option<f64>,
+    /// The detector's score of its tumor box, if it found one.
+    pub tumor_score: Option<f64>,
     /// Tumor volume removed after this cycle's cut (%).
     pub tumor_volume_removed_pct: Option<f64>,
     /// Tumor the cuts so far remove when their plans are replayed exactly on the true tissue,
@@ -58,10 +64,14 @@ pub struct IouSummary {
     pub trachea_mask_iou_mean: Option<f64>,
     /// Mean tumor mask IoU.
     pub tumor_mask_iou_mean: Option<f64>,
-    /// Mean trachea box IoU (detector).
+    /// Mean trachea box IoU (the detector's own boxes).
     pub trachea_box_iou_mean: Option<f64>,
-    /// Mean tumor box IoU (detector).
+    /// Mean tumor box IoU (the detector's own boxes).
     pub tumor_box_iou_mean: Option<f64>,
+    /// Mean detector score of the trachea boxes it found.
+    pub trachea_score_mean: Option<f64>,
+    /// Mean detector score of the tumor boxes it found.
+    pub tumor_score_mean: Option<f64>,
 }
 
 impl IouSummary {
@@ -72,6 +82,8 @@ impl IouSummary {
             tumor_mask_iou_mean: mean(truths.iter().map(|t| t.tumor_mask_iou)),
             trachea_box_iou_mean: mean(truths.iter().map(|t| t.trachea_box_iou)),
             tumor_box_iou_mean: mean(truths.iter().map(|t| t.tumor_box_iou)),
+            trachea_score_mean: mean(truths.iter().map(|t| t.trachea_score)),
+            tumor_score_mean: mean(truths.iter().map(|t| t.tumor_score)),
         }
     }
 }
@@ -233,7 +245,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     use std::fmt::Write;
     writeln!(
         f,
-        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm,executed_cut_rmse_mm,executed_cut_median_mm,executed_cut_points,executed_cut_flagged"
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,trachea_score,tumor_score,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm,executed_cut_rmse_mm,executed_cut_median_mm,executed_cut_points,executed_cut_flagged"
     )?;
     let rows = report
         .cycles
@@ -246,7 +258,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
         let tool = c.tool_check.filter(|c| c.points > 0);
         writeln!(
             f,
-            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.cycle,
             done,
             c.cut_x_m * 1e3,
@@ -264,6 +276,8 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
             opt(t.tumor_mask_iou, 4),
             opt(t.trachea_box_iou, 4),
             opt(t.tumor_box_iou, 4),
+            opt(t.trachea_score, 4),
+            opt(t.tumor_score, 4),
             opt(t.tumor_volume_removed_pct, 2),
             opt(t.planned_tumor_removal_pct, 2),
             opt(t.resectable_tumor_removed_pct, 2),
