@@ -10,6 +10,7 @@ Deterministic for fixed data and --seed (numpy RNG, fixed step count). See model
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import time
@@ -76,6 +77,19 @@ def unprompted_iou(pred_maps, frames):
     return res
 
 
+def dataset_sha256(root: str) -> str:
+    """SHA-256 over a dataset folder: every file's relative path and bytes, in sorted order."""
+    h = hashlib.sha256()
+    files = sorted(
+        os.path.relpath(os.path.join(d, f), root) for d, _, fs in os.walk(root) for f in fs
+    )
+    for rel in files:
+        h.update(rel.encode() + b"\0")
+        with open(os.path.join(root, rel), "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--train", required=True)
@@ -84,7 +98,7 @@ def main():
     ap.add_argument("--out", default="models")
     ap.add_argument("--cache", default="target/train_data/cache")
     ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--steps", type=int, default=1200)
+    ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--lr", type=float, default=3e-3)
     args = ap.parse_args()
@@ -155,6 +169,8 @@ def main():
         arch=[list(a) for a in ARCH], steps=args.steps, batch=args.batch, crop=CROP, seed=args.seed,
         train_frames=len(train), val_frames=len(val), train_seconds=round(train_s, 1),
         class_weights=class_w.round(4).tolist(), logit_offsets=bias.tolist(),
+        train_data_sha256=dataset_sha256(args.train), val_data_sha256=dataset_sha256(args.val),
+        test_data_sha256=dataset_sha256(args.test),
     )
     for name, path in [("cnn", cnn_path), ("baseline", base_path)]:
         sess = ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])

@@ -48,6 +48,7 @@ impl Supervisor for ConsoleSupervisor {
                 }
             }
         }
+        flags.extend(review.flags.iter().map(|f| f.describe()));
         self.shared
             .ask(ReviewKind::Segmentation, review.cycle, summary, flags)
     }

@@ -51,6 +51,7 @@ fn ask(console: &Console) -> std::thread::JoinHandle<Decision> {
             frame: &f,
             detections: &d,
             score_threshold: 0.7,
+            flags: &[],
         })
     })
 }

@@ -22,7 +22,7 @@ pub mod scene;
 
 pub use camera::{CameraIntrinsics, RgbdFrame};
 pub use cloud::PointCloud;
-pub use detection::{DetectionClass, LabeledBox};
+pub use detection::{DetectionClass, LabeledBox, PerceptionFlag};
 pub use error::{CoreError, Result};
 pub use fk::ForwardKinematics;
 pub use frame::Frame;

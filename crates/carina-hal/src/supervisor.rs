@@ -1,6 +1,6 @@
 //! The supervisor: the person (or simulated expert) who approves segmentations and cuts.
 
-pub use carina_core::detection::{DetectionClass, LabeledBox};
+pub use carina_core::detection::{DetectionClass, LabeledBox, PerceptionFlag};
 use carina_core::{CutPath, RgbdFrame};
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +15,8 @@ pub struct SegmentationReview<'a> {
     pub detections: &'a [LabeledBox],
     /// Detections below this score need the supervisor.
     pub score_threshold: f64,
+    /// What the detections' checks point out (empty: nothing).
+    pub flags: &'a [PerceptionFlag],
 }
 
 /// What the supervisor is shown before a cut.

@@ -196,6 +196,9 @@ impl<R: LineSource, W: Write + Send> Supervisor for TerminalSupervisor<R, W> {
                 b.max_y_px
             ));
         }
+        for f in review.flags {
+            text.push_str(&format!("\n  FLAG: {}", f.describe()));
+        }
         self.say(&text);
         let answer = self.ask("accept [a], draw boxes [d], reject [r]: ", |s| {
             match s.to_ascii_lowercase().as_str() {
@@ -304,6 +307,7 @@ mod tests {
             frame: &f,
             detections: &[],
             score_threshold: 0.7,
+            flags: &[carina_core::PerceptionFlag::NoTrachea],
         });
         let out = String::from_utf8(s.io.into_inner().unwrap().1).unwrap();
         (d, out)
@@ -311,7 +315,9 @@ mod tests {
 
     #[test]
     fn accept_and_reject() {
-        assert_eq!(seg("a\n").0, Decision::Approve);
+        let (d, out) = seg("a\n");
+        assert_eq!(d, Decision::Approve);
+        assert!(out.contains("FLAG: no trachea detected"), "{out}");
         assert!(matches!(seg("r\n").0, Decision::Reject { .. }));
     }
 

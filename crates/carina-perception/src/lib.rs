@@ -25,12 +25,16 @@
 
 mod classmap;
 mod error;
+mod flags;
 mod geometry;
 pub mod onnx;
 mod tool;
 
 pub use classmap::{ClassMap, KEEP_FRACTION, MIN_AREA_FRACTION, class_id, class_of};
 pub use error::{PerceptionError, Result};
+pub use flags::{
+    MAX_TUMOR_AREA_GROWTH, MAX_TUMOR_OUTSIDE_FRACTION, MIN_VALID_DEPTH_FRACTION, perception_flags,
+};
 pub use geometry::{box_iou, mask_box, mask_iou, mask_minus, masked_cloud};
 pub use tool::{MIN_TOOL_BRIGHTNESS, TOOL_CHROMA_TOLERANCE, tool_color_mask, tool_points};
 

@@ -255,3 +255,27 @@ fn malformed_or_foreign_model_files_are_clear_errors() -> Result<()> {
     assert!(err.contains("cut.onnx"), "{err}");
     Ok(())
 }
+
+/// A frame in which the camera sees nothing (background colour, no depth): the detector finds
+/// nothing, not a box, and the flags say there is no trachea.
+#[test]
+fn an_empty_frame_gives_nothing_found_and_the_no_trachea_flag() -> Result<()> {
+    let root = root();
+    let ort = find_onnxruntime(&root).unwrap_or_else(|e| panic!("{e}"));
+    let model = OnnxPerception::load(&root.join(DEFAULT_MODEL), &ort)?;
+    let samples = load(&root.join("datasets/synthetic_small"))?;
+    let k = samples[0].frame.intrinsics;
+    let n = k.pixel_count();
+    let empty = carina_core::RgbdFrame::new(
+        vec![[8, 8, 10]; n],
+        vec![f32::NAN; n],
+        k,
+        samples[0].frame.world_from_camera,
+        0.0,
+    )?;
+    let boxes = model.detect(&empty)?;
+    assert!(boxes.is_empty(), "{boxes:?}");
+    let flags = carina_perception::perception_flags(&empty, &boxes, None);
+    assert_eq!(flags, [carina_core::PerceptionFlag::NoTrachea]);
+    Ok(())
+}

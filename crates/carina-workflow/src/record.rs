@@ -1,7 +1,7 @@
 //! What the procedure records: one row per cycle and the run's report.
 
 use crate::state::{Ended, Stage};
-use carina_core::LabeledBox;
+use carina_core::{LabeledBox, PerceptionFlag};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -14,6 +14,8 @@ pub struct CycleRecord {
     pub images: u32,
     /// The detector's boxes of the last snapshot.
     pub detections: Vec<LabeledBox>,
+    /// What the checks of the last snapshot's detections raised to the supervisor.
+    pub perception_flags: Vec<PerceptionFlag>,
     /// The boxes segmentation used (the detector's or the supervisor's).
     pub boxes_used: Vec<LabeledBox>,
     /// The supervisor replaced the detector's boxes.

@@ -56,6 +56,14 @@ impl Supervisor for SimExpert<'_> {
                 reason: "no ground truth for this capture".into(),
             };
         };
+        // The flags point the expert at what to check; the truth decides.
+        for f in review.flags {
+            self.note(format!(
+                "cycle {}: perception flag: {}",
+                review.cycle,
+                f.describe()
+            ));
+        }
         let mut ok = true;
         for class in [DetectionClass::Trachea, DetectionClass::Tumor] {
             let det = review.detections.iter().find(|d| d.class == class);

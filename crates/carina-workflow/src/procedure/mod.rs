@@ -14,7 +14,7 @@ use carina_hal::{
     Arm, Cautery, Clock, CutReview, Decision, Gripper, HalError, Interrupt, RgbdCamera,
     SegmentationReview, Supervisor, safety,
 };
-use carina_perception::{Detector, Segmentation, Segmenter, segment_frame};
+use carina_perception::{Detector, Segmentation, Segmenter, perception_flags, segment_frame};
 use carina_planner::{CellModel, CutTool, PlannedPath};
 use nalgebra::Point3;
 use std::time::Instant;
@@ -82,6 +82,8 @@ struct Carry {
     /// The cut approved last, with the stretches that cut tissue, for the next snapshot to
     /// judge how it was executed.
     last_cut: Option<carina_planner::ExecutedCut>,
+    /// Area of the tumor box the last segmentation used (px²), for the area-jump flag.
+    last_tumor_box_area_px2: Option<f64>,
 }
 
 /// A pass planned one cycle ahead, and what it was planned over.
@@ -325,6 +327,8 @@ impl Run<'_, '_> {
         );
         rec.detections = detections.clone();
         self.observer.detected(cycle, &detections);
+        let flags = perception_flags(&frame, &detections, self.carry.last_tumor_box_area_px2);
+        rec.perception_flags = flags.clone();
 
         self.enter(rec, Stage::SegmentationReview)?;
         let review = SegmentationReview {
@@ -332,6 +336,7 @@ impl Run<'_, '_> {
             frame: &frame,
             detections: &detections,
             score_threshold: self.cfg.supervisor.detection_score_threshold,
+            flags: &flags,
         };
         let boxes = match self.dev.supervisor.review_segmentation(&review) {
             Decision::Approve => {
@@ -360,6 +365,10 @@ impl Run<'_, '_> {
         self.enter(rec, Stage::Segmentation)?;
         let seg = segment_frame(self.perception.segmenter, &frame, &boxes)
             .in_stage(Stage::Segmentation)?;
+        self.carry.last_tumor_box_area_px2 = boxes
+            .iter()
+            .find(|b| b.class == DetectionClass::Tumor)
+            .map(|b| b.bbox.area_px2());
         rec.trachea_points = seg.trachea_cloud_in_world.len();
         rec.tumor_points = seg.tumor_cloud_in_world.len();
         self.observer.segmented(cycle, &boxes, &seg);

@@ -124,6 +124,9 @@ pub struct WorkflowSummary {
     pub supervisor_interventions: u32,
     /// Cycles whose self-supervision RMSE was at or above the threshold.
     pub self_supervision_flags: usize,
+    /// Perception flags raised to the supervisor, by name, over the completed cycles' last
+    /// snapshots (see `carina_perception::perception_flags`).
+    pub perception_flags: BTreeMap<&'static str, usize>,
     /// Self-supervision RMSE per cycle (mm; null in cycle 0).
     pub self_supervision_rmse_mm: Vec<Option<f64>>,
     /// Cycles whose snapshot flagged the previous cut as executed off its plan.
@@ -168,6 +171,13 @@ impl WorkflowSummary {
             cuts: r.cycles.len(),
             images: r.images(),
             supervisor_interventions: r.interventions(),
+            perception_flags: r.cycles.iter().flat_map(|c| &c.perception_flags).fold(
+                BTreeMap::new(),
+                |mut m, f| {
+                    *m.entry(f.name()).or_insert(0) += 1;
+                    m
+                },
+            ),
             self_supervision_flags: r
                 .cycles
                 .iter()
@@ -245,7 +255,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
     use std::fmt::Write;
     writeln!(
         f,
-        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,trachea_score,tumor_score,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm,executed_cut_rmse_mm,executed_cut_median_mm,executed_cut_points,executed_cut_flagged"
+        "cycle,completed,cut_x_mm,cut_length_mm,images,boxes_from_supervisor,rejections,trachea_points,tumor_points,surface_fit_rmse_mm,self_supervision_rmse_mm,self_supervision_flagged,energized_s,trachea_mask_iou,tumor_mask_iou,trachea_box_iou,tumor_box_iou,trachea_score,tumor_score,tumor_volume_removed_pct,planned_tumor_removal_pct,resectable_tumor_removed_pct,max_path_error_mm,path_below_goal_mm,path_above_goal_mm,tool_offset_x_mm,tool_offset_y_mm,tool_offset_z_mm,tool_offset_sigma_mm,tool_offset_error_mm,executed_cut_rmse_mm,executed_cut_median_mm,executed_cut_points,executed_cut_flagged,perception_flags"
     )?;
     let rows = report
         .cycles
@@ -258,7 +268,7 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
         let tool = c.tool_check.filter(|c| c.points > 0);
         writeln!(
             f,
-            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{:.3},{:.3},{},{},{},{},{},{:.4},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.cycle,
             done,
             c.cut_x_m * 1e3,
@@ -296,6 +306,11 @@ fn cycles_csv(f: &mut String, report: &Report, truths: &[CycleTruth]) -> std::fm
             opt(c.executed_cut.map(|e| e.median_m * 1e3), 4),
             c.executed_cut.map_or(0, |e| e.points),
             c.executed_cut_flagged,
+            c.perception_flags
+                .iter()
+                .map(|f| f.name())
+                .collect::<Vec<_>>()
+                .join(";"),
         )?;
     }
     Ok(())
