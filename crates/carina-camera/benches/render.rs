@@ -3,12 +3,14 @@
 //! threads and with 1 thread; the same view mid-procedure (gripper jaws and cautery tool in
 //! view) with 2 threads; the Zivid's full 2448 × 2048 resolution with 2 threads; the scene
 //! build (tissue model + ray-casting acceleration) and the acceleration alone (what a
-//! camera pays per capture of a changed tissue).
+//! camera pays per capture of a changed tissue). At both resolutions the reference shader
+//! (`render_per_pixel`, one pixel at a time; the same frames bit for bit) runs in the same
+//! group as the baseline of the staged shader `render` uses.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use carina_camera::{
     CellFixtures, RenderOptions, RenderScene, SyntheticCamera, cautery_tool, gripper_jaws,
-    scene_world,
+    render_per_pixel, scene_world,
 };
 use carina_core::Pose;
 use carina_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -42,6 +44,13 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    g.bench_function("2_threads_per_pixel_reference", |b| {
+        let opts = RenderOptions {
+            threads: 2,
+            seed: 1,
+        };
+        b.iter(|| render_per_pixel(&world, &cam.view, &cam.sensor, &opts).unwrap())
+    });
     g.finish();
     // Mid-procedure: the gripper jaws holding the tumor's proximal end and the cautery tool at
     // the tumor, pitched 28.3° — both in view and casting shadows on the tissue.
@@ -97,6 +106,13 @@ fn bench(c: &mut Criterion) {
                 )
                 .unwrap()
         })
+    });
+    g.bench_function("2_threads_per_pixel_reference", |b| {
+        let opts = RenderOptions {
+            threads: 2,
+            seed: 1,
+        };
+        b.iter(|| render_per_pixel(&world, &full_cam.view, &full_cam.sensor, &opts).unwrap())
     });
     g.finish();
     let mut g = c.benchmark_group("scene_build_model_1");

@@ -36,15 +36,29 @@ impl PixelRng {
     /// relative error < 1.2e-9; the logarithm is needed only in the 2.4 % tails).
     #[inline]
     pub(crate) fn normal(&mut self) -> f64 {
-        let p = (f64::from(self.uniform()) + 0.5 / 16_777_216.0).min(1.0 - 0.5 / 16_777_216.0);
-        inverse_normal_cdf(p)
+        inverse_normal_cdf(self.normal_p())
+    }
+    /// The probability [`PixelRng::normal`] inverts: the next uniform moved off 0 and 1.
+    #[inline]
+    pub(crate) fn normal_p(&mut self) -> f64 {
+        (f64::from(self.uniform()) + 0.5 / 16_777_216.0).min(1.0 - 0.5 / 16_777_216.0)
     }
 }
 
-/// Acklam's inverse of the standard normal CDF for `p` in (0, 1).
-#[allow(clippy::excessive_precision)] // the published coefficients
+/// Lower tail bound of Acklam's central region.
+const P_LOW: f64 = 0.02425;
+
+/// True when `p` lies in the central region of [`inverse_normal_cdf`] (no logarithm).
 #[inline]
-pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
+pub(crate) fn in_central_region(p: f64) -> bool {
+    (P_LOW..=1.0 - P_LOW).contains(&p)
+}
+
+/// [`inverse_normal_cdf`] in its central region, `p` in `[P_LOW, 1 − P_LOW]`: a rational
+/// function only, the form a vectorized loop evaluates for every lane.
+#[allow(clippy::excessive_precision)] // the published coefficients
+#[inline(always)]
+pub(crate) fn inverse_normal_cdf_central(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969683028665376e1,
         2.209460984245205e2,
@@ -60,6 +74,16 @@ pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
         6.680131188771972e1,
         -1.328068155288572e1,
     ];
+    let q = p - 0.5;
+    let r = q * q;
+    (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+        / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+}
+
+/// Acklam's inverse of the standard normal CDF for `p` in (0, 1).
+#[allow(clippy::excessive_precision)] // the published coefficients
+#[inline]
+pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
     const C: [f64; 6] = [
         -7.784894002430293e-3,
         -3.223964580411365e-1,
@@ -74,16 +98,12 @@ pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
         2.445134137142996,
         3.754408661907416,
     ];
-    const P_LOW: f64 = 0.02425;
     if p < P_LOW {
         let q = (-2.0 * p.ln()).sqrt();
         (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
             / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
     } else if p <= 1.0 - P_LOW {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+        inverse_normal_cdf_central(p)
     } else {
         let q = (-2.0 * (1.0 - p).ln()).sqrt();
         -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])

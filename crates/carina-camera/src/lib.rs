@@ -33,6 +33,8 @@ pub mod mount;
 pub mod primitives;
 pub mod render;
 pub mod sensor;
+mod shade;
+mod shade_reference;
 pub mod voxel;
 pub mod world;
 pub mod zivid;
@@ -42,7 +44,9 @@ pub use error::{CameraError, Result};
 pub use material::{CLASS_NAMES, LabelClass, Surface};
 pub use mount::{CameraMount, looking_down};
 pub use primitives::{Primitive, Shape};
-pub use render::{CameraView, RenderOptions, RenderStats, SyntheticFrame, render};
+pub use render::{
+    CameraView, RenderOptions, RenderStats, SyntheticFrame, render, render_per_pixel,
+};
 pub use sensor::SensorModel;
 pub use voxel::{VoxelAccel, VoxelVolume};
 pub use world::{CellFixtures, RenderScene, cautery_tool, gripper_jaws, tool_from_shapes};

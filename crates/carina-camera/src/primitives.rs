@@ -211,6 +211,55 @@ impl CompiledPrimitive {
         out
     }
 
+    /// The half extents of a box (`None` for the other shapes).
+    #[inline]
+    pub(crate) fn box_half(&self) -> Option<Vector3<f32>> {
+        match self.kind {
+            Kind::Box { half } => Some(half),
+            _ => None,
+        }
+    }
+
+    /// A ray origin in the object's frame (for [`CompiledPrimitive::box_entry`]: the same for
+    /// every ray from one camera).
+    #[inline]
+    pub(crate) fn local_origin(&self, o: &Vector3<f32>) -> Vector3<f32> {
+        self.local_from_world * (o - self.center)
+    }
+
+    /// The slab test of a box with half extents `half` for the ray from `lo` (the origin in
+    /// the box's frame, [`CompiledPrimitive::local_origin`]) along world direction `d`: the
+    /// nearest entry `(t, outward normal)` in `(t_min, t_max)`.
+    #[inline]
+    pub(crate) fn box_entry(
+        &self,
+        half: &Vector3<f32>,
+        lo: &Vector3<f32>,
+        d: &Vector3<f32>,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, Vector3<f32>)> {
+        let ld = self.local_from_world * d;
+        let (mut t_near, mut t_far, mut axis) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
+        for a in 0..3 {
+            let inv = 1.0 / ld[a];
+            let t1 = (-half[a] - lo[a]) * inv;
+            let t2 = (half[a] - lo[a]) * inv;
+            let (n, f) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+            if n > t_near {
+                t_near = n;
+                axis = a;
+            }
+            t_far = t_far.min(f);
+        }
+        if !(t_near <= t_far && t_near > t_min && t_near < t_max) {
+            return None;
+        }
+        let mut n = Vector3::zeros();
+        n[axis] = if ld[axis] > 0.0 { -1.0 } else { 1.0 };
+        Some((t_near, self.world_from_local * n))
+    }
+
     /// Nearest entry `(t, outward normal)` in `(t_min, t_max)`.
     #[inline]
     pub(crate) fn intersect(
@@ -223,25 +272,7 @@ impl CompiledPrimitive {
         match self.kind {
             Kind::Box { half } => {
                 let lo = self.local_from_world * (o - self.center);
-                let ld = self.local_from_world * d;
-                let (mut t_near, mut t_far, mut axis) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
-                for a in 0..3 {
-                    let inv = 1.0 / ld[a];
-                    let t1 = (-half[a] - lo[a]) * inv;
-                    let t2 = (half[a] - lo[a]) * inv;
-                    let (n, f) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
-                    if n > t_near {
-                        t_near = n;
-                        axis = a;
-                    }
-                    t_far = t_far.min(f);
-                }
-                if !(t_near <= t_far && t_near > t_min && t_near < t_max) {
-                    return None;
-                }
-                let mut n = Vector3::zeros();
-                n[axis] = if ld[axis] > 0.0 { -1.0 } else { 1.0 };
-                Some((t_near, self.world_from_local * n))
+                self.box_entry(&half, &lo, d, t_min, t_max)
             }
             Kind::Capsule { a, b, r } => capsule(o, d, &a, &b, r, t_min, t_max),
             Kind::Cylinder { a, b, r } => cylinder(o, d, &a, &b, r, t_min, t_max),

@@ -1,10 +1,10 @@
 //! The renderer: one primary ray per pixel (exact depth, colour, label), one projector ray per
 //! hit (shadow for colour and depth), then the sensor model; row bands over threads.
 
-use crate::hash::{PixelRng, grain3, mix64, value_noise3};
-use crate::material::Surface;
-use crate::sensor::{Dropout, SensorModel};
-use crate::world::{Hit, ObjectMask, RenderScene};
+use crate::hash::mix64;
+use crate::sensor::SensorModel;
+use crate::shade::{CHUNK, Chunk};
+use crate::world::{ObjectMask, RenderScene};
 use crate::{CameraError, Result};
 use carina_core::{CameraIntrinsics, Pose, RgbdFrame};
 use nalgebra::{Matrix3, Vector3};
@@ -17,8 +17,6 @@ pub const MAX_DEPTH_M: f32 = 3.0;
 /// Colour of pixels whose ray hits nothing.
 pub const BACKGROUND_RGB: [u8; 3] = [8, 8, 10];
 const ROWS_PER_JOB: usize = 16;
-/// Texture seed: textures are fixed to the objects (their own frame), not to the capture.
-const TEXTURE_SEED: u64 = 0x7e47_c0de;
 
 /// Where the camera is and how it images.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,7 +126,7 @@ impl SyntheticFrame {
 
 /// A conservative image-space rectangle of an object (px, inclusive, with margin).
 #[derive(Debug, Clone, Copy)]
-struct Rect {
+pub(crate) struct Rect {
     u0: f32,
     u1: f32,
     v0: f32,
@@ -166,7 +164,7 @@ fn project_rect(
 
 /// Bit mask of the objects whose rectangle contains `(u, v)` (objects without one: always).
 #[inline]
-fn mask_at(rects: &[Option<Rect>], u: f32, v: f32) -> ObjectMask {
+pub(crate) fn mask_at(rects: &[Option<Rect>], u: f32, v: f32) -> ObjectMask {
     let mut m: ObjectMask = 0;
     for (i, r) in rects.iter().enumerate().take(64) {
         let hit = match r {
@@ -182,29 +180,62 @@ fn mask_at(rects: &[Option<Rect>], u: f32, v: f32) -> ObjectMask {
     }
 }
 
-struct Ctx<'a> {
-    scene: &'a RenderScene,
-    cam_prims: Vec<Option<Rect>>,
-    cam_vols: Vec<Option<Rect>>,
-    proj_prims: Vec<Option<Rect>>,
-    proj_vols: Vec<Option<Rect>>,
-    /// `projector_from_world` rotation (same axes as the camera).
-    proj_rot_t: Matrix3<f32>,
-    o: Vector3<f32>,
-    rot: Matrix3<f32>,
-    projector: Vector3<f32>,
-    k: CameraIntrinsics,
-    sensor: SensorModel,
-    cos_spec: f32,
-    seed: u64,
-    srgb: Vec<u8>,
+/// [`mask_at`] for every pixel `u` of row `v` at once (`out[u]`): the same bits, set by
+/// filling each rectangle's span of pixels instead of testing every rectangle at every pixel.
+fn row_masks(rects: &[Option<Rect>], v: f32, out: &mut [ObjectMask]) {
+    let mut always: ObjectMask = if rects.len() > 64 {
+        ObjectMask::MAX << 63
+    } else {
+        0
+    };
+    for (i, r) in rects.iter().enumerate().take(64) {
+        if r.is_none() {
+            always |= 1 << i;
+        }
+    }
+    out.fill(always);
+    let last = out.len().saturating_sub(1) as f32;
+    for (i, r) in rects.iter().enumerate().take(64) {
+        let Some(r) = r else { continue };
+        // NaN-safe: a rectangle with a NaN bound holds no pixel, as in `mask_at`.
+        if !(v >= r.v0 && v <= r.v1 && r.u0 <= r.u1) {
+            continue;
+        }
+        // For integral u: u ≥ u0 ⇔ u ≥ ⌈u0⌉, and u ≤ u1 ⇔ u ≤ ⌊u1⌋.
+        let (lo, hi) = (r.u0.ceil().max(0.0), r.u1.floor().min(last));
+        if lo <= hi {
+            for m in &mut out[lo as usize..=hi as usize] {
+                *m |= 1 << i;
+            }
+        }
+    }
 }
 
-struct Px<'a> {
-    depth: &'a mut [f32],
-    exact: &'a mut [f32],
-    color: &'a mut [[u8; 3]],
-    label: &'a mut [u8],
+/// What every pixel of one render shares.
+pub(crate) struct Ctx<'a> {
+    pub(crate) scene: &'a RenderScene,
+    pub(crate) cam_prims: Vec<Option<Rect>>,
+    pub(crate) cam_vols: Vec<Option<Rect>>,
+    pub(crate) proj_prims: Vec<Option<Rect>>,
+    pub(crate) proj_vols: Vec<Option<Rect>>,
+    /// `projector_from_world` rotation (same axes as the camera).
+    pub(crate) proj_rot_t: Matrix3<f32>,
+    pub(crate) o: Vector3<f32>,
+    pub(crate) rot: Matrix3<f32>,
+    pub(crate) projector: Vector3<f32>,
+    pub(crate) k: CameraIntrinsics,
+    pub(crate) sensor: SensorModel,
+    pub(crate) cos_spec: f32,
+    pub(crate) seed: u64,
+    pub(crate) srgb: Vec<u8>,
+}
+
+/// The output pixels of one band of rows.
+pub(crate) struct Px<'a> {
+    pub(crate) depth: &'a mut [f32],
+    pub(crate) exact: &'a mut [f32],
+    pub(crate) color: &'a mut [[u8; 3]],
+    pub(crate) label: &'a mut [u8],
 }
 
 /// Renders one frame of `scene` seen from `view` with sensor model `sensor`.
@@ -216,6 +247,37 @@ pub fn render(
     view: &CameraView,
     sensor: &SensorModel,
     opts: &RenderOptions,
+) -> Result<SyntheticFrame> {
+    render_with(scene, view, sensor, opts, Shader::Staged)
+}
+
+/// [`render`] with the reference shader, which takes one pixel from its primary ray to its
+/// noise before the next: the same frame, bit for bit, more slowly. The check and the
+/// baseline of the staged shader [`render`] uses (its test and `benches/render.rs`).
+pub fn render_per_pixel(
+    scene: &RenderScene,
+    view: &CameraView,
+    sensor: &SensorModel,
+    opts: &RenderOptions,
+) -> Result<SyntheticFrame> {
+    render_with(scene, view, sensor, opts, Shader::PerPixel)
+}
+
+/// How the pixels of a band are shaded.
+#[derive(Debug, Clone, Copy)]
+enum Shader {
+    /// Stage by stage over chunks of a row ([`crate::shade`]).
+    Staged,
+    /// One pixel at a time ([`crate::shade_reference`]).
+    PerPixel,
+}
+
+fn render_with(
+    scene: &RenderScene,
+    view: &CameraView,
+    sensor: &SensorModel,
+    opts: &RenderOptions,
+    shader: Shader,
 ) -> Result<SyntheticFrame> {
     let k = view.intrinsics;
     k.validate()?;
@@ -269,9 +331,12 @@ pub fn render(
     };
     let (w, h) = (k.width_px as usize, k.height_px as usize);
     let n = w * h;
-    let mut depth = vec![f32::NAN; n];
-    let mut exact = vec![f32::NAN; n];
-    let mut color = vec![BACKGROUND_RGB; n];
+    // Zeroed buffers come from the allocator as untouched pages; the workers write every
+    // pixel, so the pages are first touched (and faulted in) in parallel, with no serial fill
+    // before the render.
+    let mut depth = vec![0f32; n];
+    let mut exact = vec![0f32; n];
+    let mut color = vec![[0u8; 3]; n];
     let mut label = vec![0u8; n];
     let chunk = ROWS_PER_JOB * w;
     let jobs: Vec<(usize, Px<'_>)> = depth
@@ -306,7 +371,12 @@ pub fn render(
                             Err(_) => None,
                         };
                         let Some((row0, mut px)) = job else { break };
-                        render_rows(&ctx, row0, &mut px, &mut st);
+                        match shader {
+                            Shader::Staged => render_rows(&ctx, row0, &mut px, &mut st),
+                            Shader::PerPixel => {
+                                crate::shade_reference::render_rows(&ctx, row0, &mut px, &mut st)
+                            }
+                        }
                     }
                     st
                 })
@@ -371,151 +441,37 @@ fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats
     );
     let (fx, fy, cx, cy) = (ctx.k.fx_px, ctx.k.fy_px, ctx.k.cx_px, ctx.k.cy_px);
     let xs: Vec<f32> = (0..w).map(|u| ((u as f64 - cx) / fx) as f32).collect();
+    let (mut pms, mut vms) = (vec![0; w], vec![0; w]);
+    let mut chunk = Chunk::new();
+    let mut ds = [Vector3::zeros(); CHUNK];
+    let mut hits: [Option<crate::world::Hit>; CHUNK] = [None; CHUNK];
     for r in 0..rows {
         let v = row0 + r;
         let y = ((v as f64 - cy) / fy) as f32;
         let base = c1 * y + c2;
-        for (u, &x) in xs.iter().enumerate() {
-            let d = c0 * x + base;
-            let i = r * w + u;
-            let pixel = (v * w + u) as u64;
-            st.rays += 1;
-            let (uf, vf) = (u as f32, v as f32);
-            let pm = mask_at(&ctx.cam_prims, uf, vf);
-            let vm = mask_at(&ctx.cam_vols, uf, vf);
-            let Some(hit) = ctx
-                .scene
-                .cast_masked(&ctx.o, &d, MIN_DEPTH_M, MAX_DEPTH_M, pm, vm)
-            else {
-                continue;
-            };
-            st.hit_pixels += 1;
-            let (rgb, dropout, z) = shade(ctx, &d, &hit, pixel, st);
-            px.exact[i] = hit.t;
-            px.label[i] = hit.surface.label() as u8;
-            px.color[i] = rgb;
-            match dropout {
-                None => {
-                    px.depth[i] = z;
-                    st.valid_points += 1;
-                }
-                Some(Dropout::Shadow) => st.dropped_shadow += 1,
-                Some(Dropout::Grazing) => st.dropped_grazing += 1,
-                Some(Dropout::Specular) => st.dropped_specular += 1,
-                Some(Dropout::Speckle) => st.dropped_speckle += 1,
+        row_masks(&ctx.cam_prims, v as f32, &mut pms);
+        row_masks(&ctx.cam_vols, v as f32, &mut vms);
+        for u0 in (0..w).step_by(CHUNK) {
+            let u1 = (u0 + CHUNK).min(w);
+            let m = u1 - u0;
+            for (d, &x) in ds.iter_mut().zip(&xs[u0..u1]) {
+                *d = c0 * x + base;
             }
+            ctx.scene.cast_many(
+                &ctx.o,
+                &ds[..m],
+                MIN_DEPTH_M,
+                MAX_DEPTH_M,
+                &pms[u0..u1],
+                &vms[u0..u1],
+                &mut hits[..m],
+            );
+            st.rays += m as u64;
+            chunk.clear();
+            for (j, (d, hit)) in ds[..m].iter().zip(&hits[..m]).enumerate() {
+                chunk.push(d, *hit, (v * w + u0 + j) as u64);
+            }
+            chunk.shade(ctx, px, r * w + u0, st);
         }
     }
-}
-
-/// Colour, dropout and measured depth of one hit.
-#[inline]
-fn shade(
-    ctx: &Ctx<'_>,
-    d: &Vector3<f32>,
-    hit: &Hit,
-    pixel: u64,
-    st: &mut RenderStats,
-) -> ([u8; 3], Option<Dropout>, f32) {
-    let p = ctx.o + d * hit.t;
-    let mut n = hit.normal;
-    if n.dot(d) > 0.0 {
-        n = -n;
-    }
-    let to_proj = ctx.projector - p;
-    let dist = to_proj.norm();
-    let l = to_proj / dist;
-    let bias = if hit.voxel_size_m > 0.0 {
-        1.5 * hit.voxel_size_m
-    } else {
-        1e-5
-    };
-    let so = p + n * bias;
-    st.rays += 1;
-    // The shadow ray passes through the projector centre: it maps to one projector pixel, so
-    // only objects whose projector-space rectangle holds that pixel can block it. A ray
-    // leaving a convex primitive's surface cannot re-enter it.
-    let q = ctx.proj_rot_t * (so - ctx.projector);
-    let (pm, vm) = if q.z > 1e-3 {
-        let pu = ctx.k.fx_px as f32 * q.x / q.z + ctx.k.cx_px as f32;
-        let pv = ctx.k.fy_px as f32 * q.y / q.z + ctx.k.cy_px as f32;
-        (
-            mask_at(&ctx.proj_prims, pu, pv),
-            mask_at(&ctx.proj_vols, pu, pv),
-        )
-    } else {
-        (ObjectMask::MAX, ObjectMask::MAX)
-    };
-    let pm = if hit.primitive < 64 {
-        pm & !(1 << hit.primitive)
-    } else {
-        pm
-    };
-    let lit = (pm == 0 && vm == 0)
-        || !ctx
-            .scene
-            .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
-    let view = -d / d.norm();
-    let cos_v = n.dot(&view);
-    let cos_l = n.dot(&l);
-    // Colour: textured albedo, Lambert from the projector, Blinn-Phong on wet tissue.
-    let s = hit.surface;
-    let tex = texture(s, hit.tex_m);
-    let diffuse = if lit { cos_l.max(0.0) } else { 0.0 };
-    let light = 0.22 + 0.78 * diffuse;
-    let mut spec = 0.0;
-    if lit && s.is_wet() {
-        let hv = (l + view).normalize();
-        let mut c = n.dot(&hv).max(0.0);
-        for _ in 0..6 {
-            c *= c;
-        }
-        spec = 0.35 * c;
-    }
-    let alb = s.albedo();
-    let mut rng = PixelRng::new(ctx.seed, pixel);
-    let grain = (rng.uniform() - 0.5) * 0.012;
-    let mut rgb = [0u8; 3];
-    for c in 0..3 {
-        let lin = (alb[c] * tex * light + spec + grain).clamp(0.0, 1.0);
-        rgb[c] = ctx.srgb[(lin * 4095.0) as usize];
-    }
-    if !ctx.sensor.enabled {
-        return (rgb, None, hit.t);
-    }
-    let pr = &ctx.sensor.params;
-    let dropout = if !lit {
-        Some(Dropout::Shadow)
-    } else if f64::from(cos_v) < pr.grazing_min_cos || f64::from(cos_l) < pr.grazing_min_cos {
-        Some(Dropout::Grazing)
-    } else if s.is_wet()
-        && (n * (2.0 * cos_l) - l).dot(&view) > ctx.cos_spec
-        && f64::from(rng.uniform()) < pr.specular_dropout_prob
-    {
-        Some(Dropout::Specular)
-    } else if s.is_wet() && f64::from(rng.uniform()) < pr.speckle_dropout_prob {
-        Some(Dropout::Speckle)
-    } else {
-        None
-    };
-    let z = f64::from(hit.t);
-    let noisy = z + ctx.sensor.depth_std_m(z) * rng.normal();
-    (rgb, dropout, noisy as f32)
-}
-
-/// Brightness factor of a surface's texture at `tex_m` (object frame, m).
-#[inline]
-fn texture(s: Surface, tex_m: [f32; 3]) -> f32 {
-    let a = s.texture_amplitude();
-    let t = if s.is_tissue() {
-        let q = |k: f32| [tex_m[0] * k, tex_m[1] * k, tex_m[2] * k];
-        0.65 * value_noise3(q(1.0 / 0.0012), TEXTURE_SEED ^ s as u64)
-            + 0.35 * value_noise3(q(1.0 / 0.0003), TEXTURE_SEED ^ 0x55)
-    } else {
-        grain3(
-            [tex_m[0] / 0.0015, tex_m[1] / 0.0015, tex_m[2] / 0.0015],
-            TEXTURE_SEED ^ s as u64,
-        )
-    };
-    1.0 + a * (2.0 * t - 1.0)
 }

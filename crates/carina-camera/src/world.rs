@@ -184,6 +184,74 @@ impl RenderScene {
                 prim = Some((i, n));
             }
         }
+        self.finish_cast(o, d, t_min, best_t, prim, vol_mask)
+    }
+
+    /// [`RenderScene::cast_masked`] for the rays from `o` along each of `ds` (one mask pair
+    /// per ray), into `hits`: the same hits, found primitive by primitive over all the rays
+    /// (each box's ray origin in its own frame computed once) rather than ray by ray.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn cast_many(
+        &self,
+        o: &Vector3<f32>,
+        ds: &[Vector3<f32>],
+        t_min: f32,
+        t_max: f32,
+        prim_masks: &[ObjectMask],
+        vol_masks: &[ObjectMask],
+        hits: &mut [Option<Hit>],
+    ) {
+        const MAX: usize = 64;
+        let n = ds.len().min(MAX);
+        let mut best_t = [t_max; MAX];
+        let mut prim: [Option<(usize, Vector3<f32>)>; MAX] = [None; MAX];
+        for (i, p) in self.compiled.iter().enumerate() {
+            match p.box_half() {
+                Some(half) => {
+                    let lo = p.local_origin(o);
+                    for j in 0..n {
+                        if tested(prim_masks[j], i)
+                            && let Some((t, nrm)) =
+                                p.box_entry(&half, &lo, &ds[j], t_min, best_t[j])
+                        {
+                            best_t[j] = t;
+                            prim[j] = Some((i, nrm));
+                        }
+                    }
+                }
+                None => {
+                    for j in 0..n {
+                        if tested(prim_masks[j], i)
+                            && let Some((t, nrm)) = p.intersect(o, &ds[j], t_min, best_t[j])
+                        {
+                            best_t[j] = t;
+                            prim[j] = Some((i, nrm));
+                        }
+                    }
+                }
+            }
+        }
+        for j in 0..n {
+            hits[j] = self.finish_cast(o, &ds[j], t_min, best_t[j], prim[j], vol_masks[j]);
+        }
+        // Longer slices than one batch: the rest ray by ray.
+        for j in n..ds.len() {
+            hits[j] = self.cast_masked(o, &ds[j], t_min, t_max, prim_masks[j], vol_masks[j]);
+        }
+    }
+
+    /// The volumes after the primitives (nearest primitive hit `prim` at `best_t`), and the
+    /// hit record.
+    #[inline]
+    fn finish_cast(
+        &self,
+        o: &Vector3<f32>,
+        d: &Vector3<f32>,
+        t_min: f32,
+        mut best_t: f32,
+        prim: Option<(usize, Vector3<f32>)>,
+        vol_mask: ObjectMask,
+    ) -> Option<Hit> {
         let mut vox: Option<(usize, VoxelHit)> = None;
         for (i, v) in self.volumes.iter().enumerate() {
             if !tested(vol_mask, i) {
