@@ -444,7 +444,6 @@ fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats
     let (mut pms, mut vms) = (vec![0; w], vec![0; w]);
     let mut chunk = Chunk::new();
     let mut ds = [Vector3::zeros(); CHUNK];
-    let mut hits: [Option<crate::world::Hit>; CHUNK] = [None; CHUNK];
     for r in 0..rows {
         let v = row0 + r;
         let y = ((v as f64 - cy) / fy) as f32;
@@ -457,6 +456,8 @@ fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats
             for (d, &x) in ds.iter_mut().zip(&xs[u0..u1]) {
                 *d = c0 * x + base;
             }
+            st.rays += m as u64;
+            chunk.clear();
             ctx.scene.cast_many(
                 &ctx.o,
                 &ds[..m],
@@ -464,13 +465,8 @@ fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats
                 MAX_DEPTH_M,
                 &pms[u0..u1],
                 &vms[u0..u1],
-                &mut hits[..m],
+                |j, hit| chunk.push(&ds[j], hit, (v * w + u0 + j) as u64),
             );
-            st.rays += m as u64;
-            chunk.clear();
-            for (j, (d, hit)) in ds[..m].iter().zip(&hits[..m]).enumerate() {
-                chunk.push(d, *hit, (v * w + u0 + j) as u64);
-            }
             chunk.shade(ctx, px, r * w + u0, st);
         }
     }

@@ -188,8 +188,9 @@ impl RenderScene {
     }
 
     /// [`RenderScene::cast_masked`] for the rays from `o` along each of `ds` (one mask pair
-    /// per ray), into `hits`: the same hits, found primitive by primitive over all the rays
-    /// (each box's ray origin in its own frame computed once) rather than ray by ray.
+    /// per ray), handed to `emit(ray index, hit)` in order: the same hits, found primitive by
+    /// primitive over all the rays (each box's ray origin in its own frame computed once)
+    /// rather than ray by ray.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn cast_many(
         &self,
@@ -199,7 +200,7 @@ impl RenderScene {
         t_max: f32,
         prim_masks: &[ObjectMask],
         vol_masks: &[ObjectMask],
-        hits: &mut [Option<Hit>],
+        mut emit: impl FnMut(usize, Option<Hit>),
     ) {
         const MAX: usize = 64;
         let n = ds.len().min(MAX);
@@ -232,11 +233,17 @@ impl RenderScene {
             }
         }
         for j in 0..n {
-            hits[j] = self.finish_cast(o, &ds[j], t_min, best_t[j], prim[j], vol_masks[j]);
+            emit(
+                j,
+                self.finish_cast(o, &ds[j], t_min, best_t[j], prim[j], vol_masks[j]),
+            );
         }
         // Longer slices than one batch: the rest ray by ray.
         for j in n..ds.len() {
-            hits[j] = self.cast_masked(o, &ds[j], t_min, t_max, prim_masks[j], vol_masks[j]);
+            emit(
+                j,
+                self.cast_masked(o, &ds[j], t_min, t_max, prim_masks[j], vol_masks[j]),
+            );
         }
     }
 
