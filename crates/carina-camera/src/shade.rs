@@ -303,13 +303,13 @@ impl Chunk {
             *e = inverse_normal_cdf_central(p);
         }
         let sigma1 = ctx.sensor.depth_noise_std_at_1m_m;
-        for j in 0..self.len {
+        for (j, &central) in eps.iter().enumerate().take(self.len) {
             if !self.measured[j] {
                 continue;
             }
             let p = self.noise_p[j];
             let e = if in_central_region(p) {
-                eps[j]
+                central
             } else {
                 inverse_normal_cdf(p)
             };
