@@ -431,30 +431,62 @@ fn shift_image(src: &[f32], w: usize, h: usize, dx: i64, dy: i64) -> Vec<f32> {
     out
 }
 
+/// Primary ray directions (world, not unit): `d(u, v) = c0·x_u + (c1·y_v + c2)`, with
+/// `(x_u, y_v)` the pixel's normalized image coordinates and `c_i` the camera's axes.
+pub(crate) struct PrimaryRays {
+    c0: Vector3<f32>,
+    c1: Vector3<f32>,
+    c2: Vector3<f32>,
+    xs: Vec<f32>,
+    fy: f64,
+    cy: f64,
+}
+
+impl PrimaryRays {
+    pub(crate) fn new(ctx: &Ctx<'_>) -> Self {
+        let k = &ctx.k;
+        Self {
+            c0: ctx.rot.column(0).into_owned(),
+            c1: ctx.rot.column(1).into_owned(),
+            c2: ctx.rot.column(2).into_owned(),
+            xs: (0..k.width_px)
+                .map(|u| ((f64::from(u) - k.cx_px) / k.fx_px) as f32)
+                .collect(),
+            fy: k.fy_px,
+            cy: k.cy_px,
+        }
+    }
+
+    /// `c1·y_v + c2`, shared by row `v`'s rays.
+    pub(crate) fn row_base(&self, v: usize) -> Vector3<f32> {
+        let y = ((v as f64 - self.cy) / self.fy) as f32;
+        self.c1 * y + self.c2
+    }
+
+    /// The ray of pixel `u` in the row whose [`PrimaryRays::row_base`] is `base`.
+    #[inline]
+    pub(crate) fn dir(&self, u: usize, base: &Vector3<f32>) -> Vector3<f32> {
+        self.c0 * self.xs[u] + base
+    }
+}
+
 fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats) {
     let w = ctx.k.width_px as usize;
     let rows = px.depth.len() / w;
-    let (c0, c1, c2) = (
-        ctx.rot.column(0).into_owned(),
-        ctx.rot.column(1).into_owned(),
-        ctx.rot.column(2).into_owned(),
-    );
-    let (fx, fy, cx, cy) = (ctx.k.fx_px, ctx.k.fy_px, ctx.k.cx_px, ctx.k.cy_px);
-    let xs: Vec<f32> = (0..w).map(|u| ((u as f64 - cx) / fx) as f32).collect();
+    let rays = PrimaryRays::new(ctx);
     let (mut pms, mut vms) = (vec![0; w], vec![0; w]);
     let mut chunk = Chunk::new();
     let mut ds = [Vector3::zeros(); CHUNK];
     for r in 0..rows {
         let v = row0 + r;
-        let y = ((v as f64 - cy) / fy) as f32;
-        let base = c1 * y + c2;
+        let base = rays.row_base(v);
         row_masks(&ctx.cam_prims, v as f32, &mut pms);
         row_masks(&ctx.cam_vols, v as f32, &mut vms);
         for u0 in (0..w).step_by(CHUNK) {
             let u1 = (u0 + CHUNK).min(w);
             let m = u1 - u0;
-            for (d, &x) in ds.iter_mut().zip(&xs[u0..u1]) {
-                *d = c0 * x + base;
+            for (j, d) in ds[..m].iter_mut().enumerate() {
+                *d = rays.dir(u0 + j, &base);
             }
             st.rays += m as u64;
             chunk.clear();

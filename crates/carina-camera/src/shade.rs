@@ -233,56 +233,29 @@ impl Chunk {
             return;
         }
         st.hit_pixels += 1;
-        let lit = self.lit[j];
-        let (n, l, view) = (lane3(&self.n, j), lane3(&self.l, j), lane3(&self.view, j));
-        let (cos_v, cos_l) = (self.cos_v[j], self.cos_l[j]);
-        // Colour: textured albedo, Lambert from the projector, Blinn-Phong on wet tissue.
-        let s = self.surface[j];
-        let tex = self.tex[j];
-        let diffuse = if lit { cos_l.max(0.0) } else { 0.0 };
-        let light = 0.22 + 0.78 * diffuse;
-        let mut spec = 0.0;
-        if lit && s.is_wet() {
-            let hv = (l + view).normalize();
-            let mut c = n.dot(&hv).max(0.0);
-            for _ in 0..6 {
-                c *= c;
-            }
-            spec = 0.35 * c;
-        }
-        let alb = s.albedo();
-        let mut rng = self.rng[j];
-        let grain = self.grain[j];
-        let mut rgb = [0u8; 3];
-        for c in 0..3 {
-            let lin = (alb[c] * tex * light + spec + grain).clamp(0.0, 1.0);
-            rgb[c] = ctx.srgb[(lin * 4095.0) as usize];
-        }
+        let sf = Surfel {
+            surface: self.surface[j],
+            lit: self.lit[j],
+            n: lane3(&self.n, j),
+            l: lane3(&self.l, j),
+            view: lane3(&self.view, j),
+            cos_v: self.cos_v[j],
+            cos_l: self.cos_l[j],
+            tex: self.tex[j],
+            grain: self.grain[j],
+        };
         let t = self.t[j];
         px.exact[i] = t;
-        px.label[i] = s.label() as u8;
-        px.color[i] = rgb;
+        px.label[i] = sf.surface.label() as u8;
+        px.color[i] = sf.colour(&ctx.srgb);
         if !ctx.sensor.enabled {
             px.depth[i] = t;
             st.valid_points += 1;
             return;
         }
         px.depth[i] = f32::NAN;
-        let pr = &ctx.sensor.params;
-        let dropout = if !lit {
-            Some(Dropout::Shadow)
-        } else if f64::from(cos_v) < pr.grazing_min_cos || f64::from(cos_l) < pr.grazing_min_cos {
-            Some(Dropout::Grazing)
-        } else if s.is_wet()
-            && (n * (2.0 * cos_l) - l).dot(&view) > ctx.cos_spec
-            && f64::from(rng.uniform()) < pr.specular_dropout_prob
-        {
-            Some(Dropout::Specular)
-        } else if s.is_wet() && f64::from(rng.uniform()) < pr.speckle_dropout_prob {
-            Some(Dropout::Speckle)
-        } else {
-            None
-        };
+        let mut rng = self.rng[j];
+        let dropout = sf.dropout(ctx, &mut rng);
         match dropout {
             None => {
                 self.noise_p[j] = rng.normal_p();
@@ -321,6 +294,75 @@ impl Chunk {
 
 fn lane3(a: &[Lanes; 3], j: usize) -> Vector3<f32> {
     Vector3::new(a[0][j], a[1][j], a[2][j])
+}
+
+/// A hit as the colour and the sensor model see it.
+pub(crate) struct Surfel {
+    pub(crate) surface: Surface,
+    /// The projector lights it (its shadow ray is free).
+    pub(crate) lit: bool,
+    /// Unit normal turned toward the camera.
+    pub(crate) n: Vector3<f32>,
+    /// Unit direction to the projector.
+    pub(crate) l: Vector3<f32>,
+    /// Unit direction to the camera.
+    pub(crate) view: Vector3<f32>,
+    pub(crate) cos_v: f32,
+    pub(crate) cos_l: f32,
+    /// Texture brightness factor ([`texture`]).
+    pub(crate) tex: f32,
+    /// Colour grain (the pixel stream's first draw).
+    pub(crate) grain: f32,
+}
+
+impl Surfel {
+    /// Colour: textured albedo, Lambert from the projector, Blinn-Phong on wet tissue.
+    #[inline]
+    pub(crate) fn colour(&self, srgb: &[u8]) -> [u8; 3] {
+        let s = self.surface;
+        let diffuse = if self.lit { self.cos_l.max(0.0) } else { 0.0 };
+        let light = 0.22 + 0.78 * diffuse;
+        let mut spec = 0.0;
+        if self.lit && s.is_wet() {
+            let hv = (self.l + self.view).normalize();
+            let mut c = self.n.dot(&hv).max(0.0);
+            for _ in 0..6 {
+                c *= c;
+            }
+            spec = 0.35 * c;
+        }
+        let alb = s.albedo();
+        let mut rgb = [0u8; 3];
+        for c in 0..3 {
+            let lin = (alb[c] * self.tex * light + spec + self.grain).clamp(0.0, 1.0);
+            rgb[c] = srgb[(lin * 4095.0) as usize];
+        }
+        rgb
+    }
+
+    /// Why the sensor measures no point here, if it does not (the sensor model's steps 1–4);
+    /// draws from `rng` only where the model needs a random decision.
+    #[inline]
+    pub(crate) fn dropout(&self, ctx: &Ctx<'_>, rng: &mut PixelRng) -> Option<Dropout> {
+        let pr = &ctx.sensor.params;
+        let s = self.surface;
+        if !self.lit {
+            Some(Dropout::Shadow)
+        } else if f64::from(self.cos_v) < pr.grazing_min_cos
+            || f64::from(self.cos_l) < pr.grazing_min_cos
+        {
+            Some(Dropout::Grazing)
+        } else if s.is_wet()
+            && (self.n * (2.0 * self.cos_l) - self.l).dot(&self.view) > ctx.cos_spec
+            && f64::from(rng.uniform()) < pr.specular_dropout_prob
+        {
+            Some(Dropout::Specular)
+        } else if s.is_wet() && f64::from(rng.uniform()) < pr.speckle_dropout_prob {
+            Some(Dropout::Speckle)
+        } else {
+            None
+        }
+    }
 }
 
 /// Brightness factor of a surface's texture at `tex_m` (object frame, m).

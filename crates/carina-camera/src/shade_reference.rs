@@ -3,28 +3,24 @@
 //! frames bit for bit (tested); [`crate::render::render_per_pixel`] runs this one.
 
 use crate::hash::PixelRng;
-use crate::render::{BACKGROUND_RGB, Ctx, MAX_DEPTH_M, MIN_DEPTH_M, Px, RenderStats, mask_at};
+use crate::render::{
+    BACKGROUND_RGB, Ctx, MAX_DEPTH_M, MIN_DEPTH_M, PrimaryRays, Px, RenderStats, mask_at,
+};
 use crate::sensor::Dropout;
-use crate::shade::texture;
+use crate::shade::{Surfel, texture};
 use crate::world::{Hit, ObjectMask};
 use nalgebra::Vector3;
 
+/// Renders rows `row0..` of `px`, one pixel at a time.
 pub(crate) fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats) {
     let w = ctx.k.width_px as usize;
     let rows = px.depth.len() / w;
-    let (c0, c1, c2) = (
-        ctx.rot.column(0).into_owned(),
-        ctx.rot.column(1).into_owned(),
-        ctx.rot.column(2).into_owned(),
-    );
-    let (fx, fy, cx, cy) = (ctx.k.fx_px, ctx.k.fy_px, ctx.k.cx_px, ctx.k.cy_px);
-    let xs: Vec<f32> = (0..w).map(|u| ((u as f64 - cx) / fx) as f32).collect();
+    let rays = PrimaryRays::new(ctx);
     for r in 0..rows {
         let v = row0 + r;
-        let y = ((v as f64 - cy) / fy) as f32;
-        let base = c1 * y + c2;
-        for (u, &x) in xs.iter().enumerate() {
-            let d = c0 * x + base;
+        let base = rays.row_base(v);
+        for u in 0..w {
+            let d = rays.dir(u, &base);
             let i = r * w + u;
             let pixel = (v * w + u) as u64;
             st.rays += 1;
@@ -109,48 +105,23 @@ fn shade(
             .scene
             .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
     let view = -d / d.norm();
-    let cos_v = n.dot(&view);
-    let cos_l = n.dot(&l);
-    // Colour: textured albedo, Lambert from the projector, Blinn-Phong on wet tissue.
-    let s = hit.surface;
-    let tex = texture(s, hit.tex_m);
-    let diffuse = if lit { cos_l.max(0.0) } else { 0.0 };
-    let light = 0.22 + 0.78 * diffuse;
-    let mut spec = 0.0;
-    if lit && s.is_wet() {
-        let hv = (l + view).normalize();
-        let mut c = n.dot(&hv).max(0.0);
-        for _ in 0..6 {
-            c *= c;
-        }
-        spec = 0.35 * c;
-    }
-    let alb = s.albedo();
     let mut rng = PixelRng::new(ctx.seed, pixel);
-    let grain = (rng.uniform() - 0.5) * 0.012;
-    let mut rgb = [0u8; 3];
-    for c in 0..3 {
-        let lin = (alb[c] * tex * light + spec + grain).clamp(0.0, 1.0);
-        rgb[c] = ctx.srgb[(lin * 4095.0) as usize];
-    }
+    let sf = Surfel {
+        surface: hit.surface,
+        lit,
+        n,
+        l,
+        view,
+        cos_v: n.dot(&view),
+        cos_l: n.dot(&l),
+        tex: texture(hit.surface, hit.tex_m),
+        grain: (rng.uniform() - 0.5) * 0.012,
+    };
+    let rgb = sf.colour(&ctx.srgb);
     if !ctx.sensor.enabled {
         return (rgb, None, hit.t);
     }
-    let pr = &ctx.sensor.params;
-    let dropout = if !lit {
-        Some(Dropout::Shadow)
-    } else if f64::from(cos_v) < pr.grazing_min_cos || f64::from(cos_l) < pr.grazing_min_cos {
-        Some(Dropout::Grazing)
-    } else if s.is_wet()
-        && (n * (2.0 * cos_l) - l).dot(&view) > ctx.cos_spec
-        && f64::from(rng.uniform()) < pr.specular_dropout_prob
-    {
-        Some(Dropout::Specular)
-    } else if s.is_wet() && f64::from(rng.uniform()) < pr.speckle_dropout_prob {
-        Some(Dropout::Speckle)
-    } else {
-        None
-    };
+    let dropout = sf.dropout(ctx, &mut rng);
     let z = f64::from(hit.t);
     let noisy = z + ctx.sensor.depth_std_m(z) * rng.normal();
     (rgb, dropout, noisy as f32)
