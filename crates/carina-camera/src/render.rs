@@ -2,7 +2,7 @@
 //! hit (shadow for colour and depth), then the sensor model; row bands over threads.
 
 use crate::hash::mix64;
-use crate::sensor::SensorModel;
+use crate::sensor::{Dropout, SensorModel};
 use crate::shade::{CHUNK, Chunk};
 use crate::world::{ObjectMask, RenderScene};
 use crate::{CameraError, Result};
@@ -67,6 +67,18 @@ pub struct RenderStats {
 }
 
 impl RenderStats {
+    /// Counts one hit's sensor outcome: a measured point, or why there is none.
+    #[inline]
+    pub(crate) fn count(&mut self, dropout: Option<Dropout>) {
+        match dropout {
+            None => self.valid_points += 1,
+            Some(Dropout::Shadow) => self.dropped_shadow += 1,
+            Some(Dropout::Grazing) => self.dropped_grazing += 1,
+            Some(Dropout::Specular) => self.dropped_specular += 1,
+            Some(Dropout::Speckle) => self.dropped_speckle += 1,
+        }
+    }
+
     fn add(&mut self, o: &RenderStats) {
         self.rays += o.rays;
         self.hit_pixels += o.hit_pixels;
@@ -236,6 +248,17 @@ pub(crate) struct Px<'a> {
     pub(crate) exact: &'a mut [f32],
     pub(crate) color: &'a mut [[u8; 3]],
     pub(crate) label: &'a mut [u8],
+}
+
+impl Px<'_> {
+    /// Pixel `i`'s ray hit nothing: no depth, background colour, label 0.
+    #[inline]
+    pub(crate) fn miss(&mut self, i: usize) {
+        self.exact[i] = f32::NAN;
+        self.depth[i] = f32::NAN;
+        self.color[i] = BACKGROUND_RGB;
+        self.label[i] = 0;
+    }
 }
 
 /// Renders one frame of `scene` seen from `view` with sensor model `sensor`.

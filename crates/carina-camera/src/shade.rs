@@ -18,7 +18,7 @@ use crate::hash::{
     value_noise3,
 };
 use crate::material::Surface;
-use crate::render::{BACKGROUND_RGB, Ctx, Px, RenderStats, mask_at};
+use crate::render::{Ctx, Px, RenderStats, mask_at};
 use crate::sensor::Dropout;
 use crate::world::{Hit, ObjectMask};
 use nalgebra::Vector3;
@@ -111,11 +111,7 @@ impl Chunk {
             for a in 0..3 {
                 self.n[a][j] = h.normal[a];
             }
-            self.bias[j] = if h.voxel_size_m > 0.0 {
-                1.5 * h.voxel_size_m
-            } else {
-                1e-5
-            };
+            self.bias[j] = h.shadow_bias_m();
         } else {
             self.surface[j] = Surface::None;
         }
@@ -201,23 +197,14 @@ impl Chunk {
                 continue;
             }
             st.rays += 1;
-            // Only objects whose projector-space rectangle holds the shadow ray's projector
-            // pixel can block it; a ray leaving a convex primitive's surface cannot re-enter it.
-            let (pm, vm) = if self.qz[j] > 1e-3 {
-                (
-                    mask_at(&ctx.proj_prims, self.pu[j], self.pv[j]),
-                    mask_at(&ctx.proj_vols, self.pu[j], self.pv[j]),
-                )
-            } else {
-                (ObjectMask::MAX, ObjectMask::MAX)
-            };
-            let prim = self.primitive[j];
-            let pm = if prim < 64 { pm & !(1 << prim) } else { pm };
-            let so = lane3(&self.so, j);
-            self.lit[j] = (pm == 0 && vm == 0)
-                || !ctx
-                    .scene
-                    .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
+            self.lit[j] = lit_by_projector(
+                ctx,
+                &lane3(&self.so, j),
+                self.qz[j],
+                self.pu[j],
+                self.pv[j],
+                self.primitive[j],
+            );
         }
     }
 
@@ -226,10 +213,7 @@ impl Chunk {
     fn decide(&mut self, ctx: &Ctx<'_>, j: usize, px: &mut Px<'_>, i: usize, st: &mut RenderStats) {
         self.measured[j] = false;
         if !self.hit[j] {
-            px.exact[i] = f32::NAN;
-            px.depth[i] = f32::NAN;
-            px.color[i] = BACKGROUND_RGB;
-            px.label[i] = 0;
+            px.miss(i);
             return;
         }
         st.hit_pixels += 1;
@@ -256,17 +240,11 @@ impl Chunk {
         px.depth[i] = f32::NAN;
         let mut rng = self.rng[j];
         let dropout = sf.dropout(ctx, &mut rng);
-        match dropout {
-            None => {
-                self.noise_p[j] = rng.normal_p();
-                self.measured[j] = true;
-                st.valid_points += 1;
-            }
-            Some(Dropout::Shadow) => st.dropped_shadow += 1,
-            Some(Dropout::Grazing) => st.dropped_grazing += 1,
-            Some(Dropout::Specular) => st.dropped_specular += 1,
-            Some(Dropout::Speckle) => st.dropped_speckle += 1,
+        if dropout.is_none() {
+            self.noise_p[j] = rng.normal_p();
+            self.measured[j] = true;
         }
+        st.count(dropout);
     }
 
     /// Stage 4: `z' = z + σ(z)·ε` for the measured lanes (`ε` from each lane's noise draw).
@@ -275,7 +253,6 @@ impl Chunk {
         for (e, &p) in eps.iter_mut().zip(&self.noise_p) {
             *e = inverse_normal_cdf_central(p);
         }
-        let sigma1 = ctx.sensor.depth_noise_std_at_1m_m;
         for (j, &central) in eps.iter().enumerate().take(self.len) {
             if !self.measured[j] {
                 continue;
@@ -287,9 +264,44 @@ impl Chunk {
                 inverse_normal_cdf(p)
             };
             let z = f64::from(self.t[j]);
-            px.depth[i0 + j] = (z + sigma1 * z * z * e) as f32;
+            px.depth[i0 + j] = (z + ctx.sensor.depth_std_m(z) * e) as f32;
         }
     }
+}
+
+/// Whether the projector lights the hit whose shadow ray starts at `so` (world) and meets
+/// the projector's image plane at `(pu, pv)` (`qz`: its depth in the projector's frame), the
+/// hit lying on primitive `primitive` (`usize::MAX`: a voxel).
+///
+/// The shadow ray passes through the projector centre: it maps to one projector pixel, so only
+/// objects whose projector-space rectangle holds that pixel can block it. A ray leaving a
+/// convex primitive's surface cannot re-enter it.
+#[inline]
+pub(crate) fn lit_by_projector(
+    ctx: &Ctx<'_>,
+    so: &Vector3<f32>,
+    qz: f32,
+    pu: f32,
+    pv: f32,
+    primitive: usize,
+) -> bool {
+    let (pm, vm) = if qz > 1e-3 {
+        (
+            mask_at(&ctx.proj_prims, pu, pv),
+            mask_at(&ctx.proj_vols, pu, pv),
+        )
+    } else {
+        (ObjectMask::MAX, ObjectMask::MAX)
+    };
+    let pm = if primitive < 64 {
+        pm & !(1 << primitive)
+    } else {
+        pm
+    };
+    (pm == 0 && vm == 0)
+        || !ctx
+            .scene
+            .occluded_masked(so, &(ctx.projector - so), 0.0, 1.0, pm, vm)
 }
 
 fn lane3(a: &[Lanes; 3], j: usize) -> Vector3<f32> {

@@ -3,12 +3,10 @@
 //! frames bit for bit (tested); [`crate::render::render_per_pixel`] runs this one.
 
 use crate::hash::PixelRng;
-use crate::render::{
-    BACKGROUND_RGB, Ctx, MAX_DEPTH_M, MIN_DEPTH_M, PrimaryRays, Px, RenderStats, mask_at,
-};
+use crate::render::{Ctx, MAX_DEPTH_M, MIN_DEPTH_M, PrimaryRays, Px, RenderStats, mask_at};
 use crate::sensor::Dropout;
-use crate::shade::{Surfel, texture};
-use crate::world::{Hit, ObjectMask};
+use crate::shade::{Surfel, lit_by_projector, texture};
+use crate::world::Hit;
 use nalgebra::Vector3;
 
 /// Renders rows `row0..` of `px`, one pixel at a time.
@@ -31,10 +29,7 @@ pub(crate) fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut 
                 .scene
                 .cast_masked(&ctx.o, &d, MIN_DEPTH_M, MAX_DEPTH_M, pm, vm)
             else {
-                px.exact[i] = f32::NAN;
-                px.depth[i] = f32::NAN;
-                px.color[i] = BACKGROUND_RGB;
-                px.label[i] = 0;
+                px.miss(i);
                 continue;
             };
             px.depth[i] = f32::NAN;
@@ -43,16 +38,10 @@ pub(crate) fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut 
             px.exact[i] = hit.t;
             px.label[i] = hit.surface.label() as u8;
             px.color[i] = rgb;
-            match dropout {
-                None => {
-                    px.depth[i] = z;
-                    st.valid_points += 1;
-                }
-                Some(Dropout::Shadow) => st.dropped_shadow += 1,
-                Some(Dropout::Grazing) => st.dropped_grazing += 1,
-                Some(Dropout::Specular) => st.dropped_specular += 1,
-                Some(Dropout::Speckle) => st.dropped_speckle += 1,
+            if dropout.is_none() {
+                px.depth[i] = z;
             }
+            st.count(dropout);
         }
     }
 }
@@ -74,36 +63,12 @@ fn shade(
     let to_proj = ctx.projector - p;
     let dist = to_proj.norm();
     let l = to_proj / dist;
-    let bias = if hit.voxel_size_m > 0.0 {
-        1.5 * hit.voxel_size_m
-    } else {
-        1e-5
-    };
-    let so = p + n * bias;
+    let so = p + n * hit.shadow_bias_m();
     st.rays += 1;
-    // The shadow ray passes through the projector centre: it maps to one projector pixel, so
-    // only objects whose projector-space rectangle holds that pixel can block it. A ray
-    // leaving a convex primitive's surface cannot re-enter it.
     let q = ctx.proj_rot_t * (so - ctx.projector);
-    let (pm, vm) = if q.z > 1e-3 {
-        let pu = ctx.k.fx_px as f32 * q.x / q.z + ctx.k.cx_px as f32;
-        let pv = ctx.k.fy_px as f32 * q.y / q.z + ctx.k.cy_px as f32;
-        (
-            mask_at(&ctx.proj_prims, pu, pv),
-            mask_at(&ctx.proj_vols, pu, pv),
-        )
-    } else {
-        (ObjectMask::MAX, ObjectMask::MAX)
-    };
-    let pm = if hit.primitive < 64 {
-        pm & !(1 << hit.primitive)
-    } else {
-        pm
-    };
-    let lit = (pm == 0 && vm == 0)
-        || !ctx
-            .scene
-            .occluded_masked(&so, &(ctx.projector - so), 0.0, 1.0, pm, vm);
+    let pu = ctx.k.fx_px as f32 * q.x / q.z + ctx.k.cx_px as f32;
+    let pv = ctx.k.fy_px as f32 * q.y / q.z + ctx.k.cy_px as f32;
+    let lit = lit_by_projector(ctx, &so, q.z, pu, pv, hit.primitive);
     let view = -d / d.norm();
     let mut rng = PixelRng::new(ctx.seed, pixel);
     let sf = Surfel {

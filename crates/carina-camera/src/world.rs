@@ -49,6 +49,19 @@ pub(crate) struct Hit {
     pub(crate) primitive: usize,
 }
 
+impl Hit {
+    /// How far along the normal the shadow ray starts (m): 1.5 voxels off a voxel surface,
+    /// 10 µm off an analytic one.
+    #[inline]
+    pub(crate) fn shadow_bias_m(&self) -> f32 {
+        if self.voxel_size_m > 0.0 {
+            1.5 * self.voxel_size_m
+        } else {
+            1e-5
+        }
+    }
+}
+
 /// World-space bounding corners of some objects.
 pub(crate) type Corners = Vec<[Point3<f64>; 8]>;
 

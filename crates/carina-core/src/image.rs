@@ -22,15 +22,19 @@ impl Box2 {
         (self.max_x_px - self.min_x_px).max(0.0) * (self.max_y_px - self.min_y_px).max(0.0)
     }
 
-    /// Intersection over union with another box (0 when both are empty).
-    pub fn iou(&self, other: &Box2) -> f64 {
-        let inter = Box2 {
+    /// The overlap of two boxes (empty, area 0, when they do not overlap).
+    pub fn intersection(&self, other: &Box2) -> Box2 {
+        Box2 {
             min_x_px: self.min_x_px.max(other.min_x_px),
             min_y_px: self.min_y_px.max(other.min_y_px),
             max_x_px: self.max_x_px.min(other.max_x_px),
             max_y_px: self.max_y_px.min(other.max_y_px),
         }
-        .area_px2();
+    }
+
+    /// Intersection over union with another box (0 when both are empty).
+    pub fn iou(&self, other: &Box2) -> f64 {
+        let inter = self.intersection(other).area_px2();
         let union = self.area_px2() + other.area_px2() - inter;
         if union <= 0.0 { 0.0 } else { inter / union }
     }

@@ -2,6 +2,7 @@
 //! review ([`PerceptionFlag`]). Each is a check a careful person makes before trusting a
 //! snapshot; the thresholds come from the geometry of the procedure, not from any model.
 
+use crate::best_box;
 use carina_core::{Box2, DetectionClass, LabeledBox, PerceptionFlag, RgbdFrame};
 
 /// Least share of the trachea box's pixels with a depth point. The structured-light model drops
@@ -27,13 +28,10 @@ pub fn perception_flags(
     detections: &[LabeledBox],
     last_tumor_box_area_px2: Option<f64>,
 ) -> Vec<PerceptionFlag> {
-    let best = |class| {
-        detections
-            .iter()
-            .filter(|d| d.class == class)
-            .max_by(|a, b| a.score.total_cmp(&b.score))
-    };
-    let (trachea, tumor) = (best(DetectionClass::Trachea), best(DetectionClass::Tumor));
+    let (trachea, tumor) = (
+        best_box(detections, DetectionClass::Trachea),
+        best_box(detections, DetectionClass::Tumor),
+    );
     let mut flags = Vec::new();
     match trachea {
         None => flags.push(PerceptionFlag::NoTrachea),
@@ -50,7 +48,7 @@ pub fn perception_flags(
     if let (Some(t), Some(u)) = (trachea, tumor) {
         let area = u.bbox.area_px2();
         if area > 0.0 {
-            let outside_fraction = 1.0 - intersection_px2(&t.bbox, &u.bbox) / area;
+            let outside_fraction = 1.0 - t.bbox.intersection(&u.bbox).area_px2() / area;
             if outside_fraction > MAX_TUMOR_OUTSIDE_FRACTION {
                 flags.push(PerceptionFlag::TumorOutsideTrachea {
                     outside_fraction,
@@ -73,37 +71,21 @@ pub fn perception_flags(
     flags
 }
 
-/// Area of the overlap of two boxes (px²).
-fn intersection_px2(a: &Box2, b: &Box2) -> f64 {
-    Box2 {
-        min_x_px: a.min_x_px.max(b.min_x_px),
-        min_y_px: a.min_y_px.max(b.min_y_px),
-        max_x_px: a.max_x_px.min(b.max_x_px),
-        max_y_px: a.max_y_px.min(b.max_y_px),
-    }
-    .area_px2()
-}
-
 /// Share of the pixels inside `bbox` (pixel `(u, v)` is inside when `min ≤ u < max`, as for
 /// [`crate::mask_box`]) whose depth is a measured point; 0 for a box that holds no pixel.
 fn valid_depth_fraction(frame: &RgbdFrame, bbox: &Box2) -> f64 {
     let (w, h) = (frame.intrinsics.width_px, frame.intrinsics.height_px);
-    let clamp = |v: f64, n: u32| v.ceil().clamp(0.0, f64::from(n)) as usize;
+    let clamp = |v: f64, n: u32| v.ceil().clamp(0.0, f64::from(n)) as u32;
     let (u0, u1) = (clamp(bbox.min_x_px, w), clamp(bbox.max_x_px, w));
     let (v0, v1) = (clamp(bbox.min_y_px, h), clamp(bbox.max_y_px, h));
     if u0 >= u1 || v0 >= v1 {
         return 0.0;
     }
-    let w = w as usize;
-    let valid: usize = (v0..v1)
-        .map(|v| {
-            frame.depth_m[v * w + u0..v * w + u1]
-                .iter()
-                .filter(|d| d.is_finite() && **d > 0.0)
-                .count()
-        })
-        .sum();
-    valid as f64 / ((u1 - u0) * (v1 - v0)) as f64
+    let valid = (v0..v1)
+        .flat_map(|v| (u0..u1).map(move |u| (u, v)))
+        .filter(|&(u, v)| frame.depth_at(u, v).is_some())
+        .count();
+    valid as f64 / (f64::from(u1 - u0) * f64::from(v1 - v0))
 }
 
 #[cfg(test)]

@@ -70,19 +70,23 @@ pub struct Segmentation {
     pub tumor_cloud_in_world: PointCloud,
 }
 
-/// The highest-scoring box of `class` (first one on ties).
-fn best_box(boxes: &[LabeledBox], class: DetectionClass) -> Result<&LabeledBox> {
-    boxes
-        .iter()
-        .filter(|b| b.class == class)
-        .fold(None, |best: Option<&LabeledBox>, b| match best {
+/// The highest-scoring box of `class` (first one on ties), if any.
+pub(crate) fn best_box(boxes: &[LabeledBox], class: DetectionClass) -> Option<&LabeledBox> {
+    boxes.iter().filter(|b| b.class == class).fold(
+        None,
+        |best: Option<&LabeledBox>, b| match best {
             Some(a) if a.score >= b.score => Some(a),
             _ => Some(b),
-        })
-        .ok_or(PerceptionError::MissingClass {
-            class,
-            given: boxes.len(),
-        })
+        },
+    )
+}
+
+/// [`best_box`], or an error naming the missing class.
+fn required_box(boxes: &[LabeledBox], class: DetectionClass) -> Result<&LabeledBox> {
+    best_box(boxes, class).ok_or(PerceptionError::MissingClass {
+        class,
+        given: boxes.len(),
+    })
 }
 
 /// Segments with one trachea and one tumor box (the highest-scoring of each class when several
@@ -93,8 +97,8 @@ pub fn segment_frame(
     frame: &RgbdFrame,
     boxes: &[LabeledBox],
 ) -> Result<Segmentation> {
-    let trachea_box = best_box(boxes, DetectionClass::Trachea)?;
-    let tumor_box = best_box(boxes, DetectionClass::Tumor)?;
+    let trachea_box = required_box(boxes, DetectionClass::Trachea)?;
+    let tumor_box = required_box(boxes, DetectionClass::Tumor)?;
     let trachea_mask = segmenter.segment(frame, trachea_box)?;
     let tumor_mask = segmenter.segment(frame, tumor_box)?;
     geometry::check_mask_size(frame, &trachea_mask, "segmenter trachea mask")?;
