@@ -1,7 +1,7 @@
 //! End-to-end: `carina study` runs seeded random models in parallel and its shards merge into
 //! exactly the unsplit study; one row re-runs alone; bad shards are clear errors;
-//! `carina bench trial` runs and prints its table. Trials are one cut on ground-truth
-//! perception (no ONNX Runtime) to keep this short.
+//! `carina bench trial` runs and prints its table, `carina bench camera` refuses bad input.
+//! Trials are one cut on ground-truth perception (no ONNX Runtime) to keep this short.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -237,4 +237,17 @@ fn bench_trial_runs_and_prints_its_table() {
         "{}",
         v[1]
     );
+}
+
+#[test]
+fn bench_camera_refuses_zero_rounds_and_a_missing_scene_naming_them() {
+    for (args, want) in [
+        (vec!["bench", "camera", "--rounds", "0"], "--rounds"),
+        (vec!["bench", "camera", "no/such/scene.toml"], "no/such/scene.toml"),
+    ] {
+        let o = command().args(&args).output().expect("carina runs");
+        let t = text(&o);
+        assert!(!o.status.success(), "{args:?}: {t}");
+        assert!(t.contains(want), "{args:?}: {t}");
+    }
 }

@@ -9,8 +9,8 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use carina_camera::{
-    CellFixtures, RenderOptions, RenderScene, SyntheticCamera, cautery_tool, gripper_jaws,
-    render_per_pixel, scene_world,
+    CellFixtures, RenderOptions, RenderScene, Simd, SyntheticCamera, cautery_tool, gripper_jaws,
+    render_per_pixel, render_staged, scene_world,
 };
 use carina_core::Pose;
 use carina_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -24,6 +24,24 @@ fn rays_of(cam: &SyntheticCamera, world: &RenderScene) -> u64 {
         seed: 1,
     };
     cam.capture(world, &opts).unwrap().stats.rays
+}
+
+/// The staged shader compiled for each instruction set this CPU runs, on 2 threads
+/// (`2_threads` above is the widest of them).
+fn per_simd(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    world: &RenderScene,
+    cam: &SyntheticCamera,
+) {
+    let opts = RenderOptions {
+        threads: 2,
+        seed: 1,
+    };
+    for simd in Simd::ALL.into_iter().filter(|s| s.is_available()) {
+        g.bench_function(format!("2_threads_{}", simd.name()), |b| {
+            b.iter(|| render_staged(world, &cam.view, &cam.sensor, &opts, simd).unwrap())
+        });
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -44,6 +62,7 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    per_simd(&mut g, &world, &cam);
     g.bench_function("2_threads_per_pixel_reference", |b| {
         let opts = RenderOptions {
             threads: 2,
@@ -107,6 +126,7 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    per_simd(&mut g, &world, &full_cam);
     g.bench_function("2_threads_per_pixel_reference", |b| {
         let opts = RenderOptions {
             threads: 2,

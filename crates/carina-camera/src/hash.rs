@@ -15,34 +15,31 @@ pub(crate) fn unit_f32(bits: u64) -> f32 {
     (bits >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
-/// A small per-pixel random stream: `seed` × `pixel` → independent uniforms.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct PixelRng(u64);
+/// Draws of one pixel's random stream that the shader uses (colour grain, the specular and
+/// speckle decisions, the depth noise: at most four).
+pub(crate) const PIXEL_DRAWS: usize = 4;
 
-impl PixelRng {
-    #[inline]
-    pub(crate) fn new(seed: u64, pixel: u64) -> Self {
-        Self(mix64(
-            seed ^ mix64(pixel.wrapping_mul(0xD6E8_FEB8_6659_FD93)),
-        ))
+/// The first [`PIXEL_DRAWS`] uniforms in `[0, 1)` of the random stream of `pixel` in the
+/// capture seeded `seed`: a counter-based stream (SplitMix64 over `state₀ + k·γ`, `state₀`
+/// hashed from seed and pixel), so every pixel's draws are independent of the others and of
+/// the thread that renders it. Branch-free and on plain integers, so a loop over pixels
+/// vectorizes.
+#[inline(always)]
+pub(crate) fn pixel_draws(seed: u64, pixel: u64) -> [f32; PIXEL_DRAWS] {
+    const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+    let s0 = mix64(seed ^ mix64(pixel.wrapping_mul(0xD6E8_FEB8_6659_FD93)));
+    let mut u = [0.0; PIXEL_DRAWS];
+    for (k, u) in u.iter_mut().enumerate() {
+        *u = unit_f32(mix64(s0.wrapping_add(GAMMA.wrapping_mul(k as u64 + 1))));
     }
-    /// Next uniform in `[0, 1)`.
-    #[inline]
-    pub(crate) fn uniform(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        unit_f32(mix64(self.0))
-    }
-    /// Next standard normal: inverse CDF of a uniform (Acklam's rational approximation,
-    /// relative error < 1.2e-9; the logarithm is needed only in the 2.4 % tails).
-    #[inline]
-    pub(crate) fn normal(&mut self) -> f64 {
-        inverse_normal_cdf(self.normal_p())
-    }
-    /// The probability [`PixelRng::normal`] inverts: the next uniform moved off 0 and 1.
-    #[inline]
-    pub(crate) fn normal_p(&mut self) -> f64 {
-        (f64::from(self.uniform()) + 0.5 / 16_777_216.0).min(1.0 - 0.5 / 16_777_216.0)
-    }
+    u
+}
+
+/// The probability the depth noise's standard normal inverts ([`inverse_normal_cdf`]): the
+/// uniform `u` moved off 0 and 1 by half a step of its 2⁻²⁴ grid.
+#[inline(always)]
+pub(crate) fn normal_p(u: f32) -> f64 {
+    (f64::from(u) + 0.5 / 16_777_216.0).min(1.0 - 0.5 / 16_777_216.0)
 }
 
 /// Lower tail bound of Acklam's central region.
@@ -165,11 +162,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pixel_rng_normals_have_unit_variance() {
+    fn pixel_stream_normals_have_unit_variance() {
         let n = 200_000;
         let (mut s, mut s2) = (0.0, 0.0);
         for i in 0..n {
-            let x = PixelRng::new(7, i).normal();
+            let x = inverse_normal_cdf(normal_p(pixel_draws(7, i)[3]));
             s += x;
             s2 += x * x;
         }

@@ -8,8 +8,10 @@
 //!   grounding plate, the black felt, gripper jaws and the cautery tool.
 //! * [`voxel`]: the two-level DDA (8³ brick occupancy, exact voxel traversal) behind the
 //!   [`VoxelVolume`] trait.
-//! * [`render`]: per-pixel exact depth, colour (textured albedo, projector-lit Lambert +
+//! * [`mod@render`]: per-pixel exact depth, colour (textured albedo, projector-lit Lambert +
 //!   Blinn-Phong on wet tissue, char dark) and the exact label image; row bands over threads.
+//! * [`simd`]: the instruction sets the staged shader is compiled for (baseline, AVX2,
+//!   AVX-512), chosen at run time; every copy renders the same bits.
 //! * [`sensor`]: the structured-light noise model (formulas there); `noise = "none"` gives
 //!   exact depth.
 //! * [`capture`]: one snapshot of a scene and the shared capture-folder files
@@ -24,6 +26,7 @@
 //! Label ids are listed in [`carina_core::label`]. Depth is along the optical axis (m); the organized
 //! PCD/PLY are in the camera optical frame, metres, NaN where no point.
 
+pub mod bench;
 pub mod capture;
 pub mod dataset;
 pub mod error;
@@ -35,6 +38,7 @@ pub mod render;
 pub mod sensor;
 mod shade;
 mod shade_reference;
+pub mod simd;
 pub mod voxel;
 pub mod world;
 pub mod zivid;
@@ -45,8 +49,9 @@ pub use material::{CLASS_NAMES, LabelClass, Surface};
 pub use mount::{CameraMount, looking_down};
 pub use primitives::{Primitive, Shape};
 pub use render::{
-    CameraView, RenderOptions, RenderStats, SyntheticFrame, render, render_per_pixel,
+    CameraView, RenderOptions, RenderStats, SyntheticFrame, render, render_per_pixel, render_staged,
 };
 pub use sensor::SensorModel;
+pub use simd::Simd;
 pub use voxel::{VoxelAccel, VoxelVolume};
 pub use world::{CellFixtures, RenderScene, cautery_tool, gripper_jaws, tool_from_shapes};

@@ -121,6 +121,8 @@ pub(crate) struct CompiledPrimitive {
     world_from_local: Matrix3<f32>,
     center: Vector3<f32>,
     kind: Kind,
+    /// A box's world outward normals, by face ([`BoxSlab::enter_lanes`] numbers them).
+    box_normals: [Vector3<f32>; 6],
     pub(crate) surface: Surface,
 }
 
@@ -172,19 +174,46 @@ impl CompiledPrimitive {
                 }
             }
         };
+        let mut box_normals = [Vector3::zeros(); 6];
+        for (f, nrm) in box_normals.iter_mut().enumerate() {
+            let mut n = Vector3::zeros();
+            n[f / 2] = if f % 2 == 1 { -1.0 } else { 1.0 };
+            *nrm = rot * n;
+        }
         Self {
             local_from_world: rot.transpose(),
             world_from_local: rot,
             center,
             kind,
+            box_normals,
             surface: p.surface,
         }
     }
 
     /// World point `p` in the object's local frame (texture coordinates).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn local_point(&self, p: &Vector3<f32>) -> Vector3<f32> {
-        self.local_from_world * (p - self.center)
+        self.frame().local_point([p.x, p.y, p.z]).into()
+    }
+
+    /// `local_from_world` as plain numbers, for loops over many points.
+    #[inline(always)]
+    pub(crate) fn frame(&self) -> LocalFrame {
+        let m = &self.local_from_world;
+        LocalFrame {
+            rows: [
+                [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+                [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+                [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+            ],
+            center: [self.center.x, self.center.y, self.center.z],
+        }
+    }
+
+    /// A box's six world outward normals, by face (as [`BoxSlab::enter_lanes`] numbers them).
+    #[inline(always)]
+    pub(crate) fn box_normals(&self) -> [[f32; 3]; 6] {
+        self.box_normals.map(|n| [n.x, n.y, n.z])
     }
 
     /// The 8 world corners of a box bounding the object.
@@ -211,53 +240,26 @@ impl CompiledPrimitive {
         out
     }
 
-    /// The half extents of a box (`None` for the other shapes).
+    /// A box's slab test prepared for rays from `o` (`None` for the other shapes): the
+    /// constants [`BoxSlab::enter_lanes`] runs over many rays at once.
     #[inline]
-    pub(crate) fn box_half(&self) -> Option<Vector3<f32>> {
-        match self.kind {
-            Kind::Box { half } => Some(half),
-            _ => None,
-        }
-    }
-
-    /// A ray origin in the object's frame (for [`CompiledPrimitive::box_entry`]: the same for
-    /// every ray from one camera).
-    #[inline]
-    pub(crate) fn local_origin(&self, o: &Vector3<f32>) -> Vector3<f32> {
-        self.local_from_world * (o - self.center)
-    }
-
-    /// The slab test of a box with half extents `half` for the ray from `lo` (the origin in
-    /// the box's frame, [`CompiledPrimitive::local_origin`]) along world direction `d`: the
-    /// nearest entry `(t, outward normal)` in `(t_min, t_max)`.
-    #[inline]
-    pub(crate) fn box_entry(
-        &self,
-        half: &Vector3<f32>,
-        lo: &Vector3<f32>,
-        d: &Vector3<f32>,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<(f32, Vector3<f32>)> {
-        let ld = self.local_from_world * d;
-        let (mut t_near, mut t_far, mut axis) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
-        for a in 0..3 {
-            let inv = 1.0 / ld[a];
-            let t1 = (-half[a] - lo[a]) * inv;
-            let t2 = (half[a] - lo[a]) * inv;
-            let (n, f) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
-            if n > t_near {
-                t_near = n;
-                axis = a;
-            }
-            t_far = t_far.min(f);
-        }
-        if !(t_near <= t_far && t_near > t_min && t_near < t_max) {
+    pub(crate) fn box_slab(&self, o: &Vector3<f32>) -> Option<BoxSlab> {
+        let Kind::Box { half } = self.kind else {
             return None;
-        }
-        let mut n = Vector3::zeros();
-        n[axis] = if ld[axis] > 0.0 { -1.0 } else { 1.0 };
-        Some((t_near, self.world_from_local * n))
+        };
+        let frame = self.frame();
+        let lo = frame.local_point([o.x, o.y, o.z]);
+        Some(BoxSlab {
+            rows: frame.rows,
+            near_m: [-half[0] - lo[0], -half[1] - lo[1], -half[2] - lo[2]],
+            far_m: [half[0] - lo[0], half[1] - lo[1], half[2] - lo[2]],
+        })
+    }
+
+    /// A box's world outward normal of face `face` (as [`BoxSlab::enter_lanes`] numbers them).
+    #[inline(always)]
+    pub(crate) fn box_normal(&self, face: u32) -> Vector3<f32> {
+        self.box_normals[face as usize % 6]
     }
 
     /// Nearest entry `(t, outward normal)` in `(t_min, t_max)`.
@@ -270,12 +272,104 @@ impl CompiledPrimitive {
         t_max: f32,
     ) -> Option<(f32, Vector3<f32>)> {
         match self.kind {
-            Kind::Box { half } => {
-                let lo = self.local_from_world * (o - self.center);
-                self.box_entry(&half, &lo, d, t_min, t_max)
+            Kind::Box { .. } => {
+                let slab = self.box_slab(o)?;
+                let (mut t, mut prim, mut face) = ([t_max], [u32::MAX], [0]);
+                slab.enter_lanes(
+                    0,
+                    &[true],
+                    &[[d.x], [d.y], [d.z]],
+                    t_min,
+                    &mut t,
+                    &mut prim,
+                    &mut face,
+                );
+                (prim[0] == 0).then(|| (t[0], self.box_normal(face[0])))
             }
             Kind::Capsule { a, b, r } => capsule(o, d, &a, &b, r, t_min, t_max),
             Kind::Cylinder { a, b, r } => cylinder(o, d, &a, &b, r, t_min, t_max),
+        }
+    }
+}
+
+/// An object's `local_from_world`: its rows and the object's centre (world).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LocalFrame {
+    pub(crate) rows: [[f32; 3]; 3],
+    center: [f32; 3],
+}
+
+impl LocalFrame {
+    /// World point `p` in the local frame: `R·(p − c)`, summed left to right as
+    /// `nalgebra`'s matrix-vector product.
+    #[inline(always)]
+    pub(crate) fn local_point(&self, p: [f32; 3]) -> [f32; 3] {
+        let (r, c) = (&self.rows, &self.center);
+        let q = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+        let row = |a: usize| r[a][0] * q[0] + r[a][1] * q[1] + r[a][2] * q[2];
+        [row(0), row(1), row(2)]
+    }
+}
+
+/// One box's slab test prepared for the rays from one origin, in a form that a loop over many
+/// rays vectorizes ([`BoxSlab::enter_lanes`]); a single ray is a loop of one
+/// ([`CompiledPrimitive::intersect`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BoxSlab {
+    /// Rows of `local_from_world`.
+    rows: [[f32; 3]; 3],
+    /// `−half − lo` per local axis (`lo`: the origin in the box's frame).
+    near_m: [f32; 3],
+    /// `half − lo` per local axis.
+    far_m: [f32; 3],
+}
+
+impl BoxSlab {
+    /// The slab test of every lane `j` whose `tested[j]` is set, for the ray along
+    /// `(dx[j], dy[j], dz[j])`: where the ray enters the box in `(t_min, best_t[j])`, sets
+    /// `best_t[j]`, `prim[j] = id` and `face[j]` (`2·axis + 1` when the ray runs along +axis,
+    /// so the outward normal points along −axis). Branch-free, so that it vectorizes.
+    // Lane loops index several arrays by one lane index: the form the vectorizer reads.
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    #[inline(always)]
+    pub(crate) fn enter_lanes<const N: usize>(
+        &self,
+        id: u32,
+        tested: &[bool; N],
+        d: &[[f32; N]; 3],
+        t_min: f32,
+        best_t: &mut [f32; N],
+        prim: &mut [u32; N],
+        face: &mut [u32; N],
+    ) {
+        let r = &self.rows;
+        for j in 0..N {
+            let (x, y, z) = (d[0][j], d[1][j], d[2][j]);
+            let ld = [
+                r[0][0] * x + r[0][1] * y + r[0][2] * z,
+                r[1][0] * x + r[1][1] * y + r[1][2] * z,
+                r[2][0] * x + r[2][1] * y + r[2][2] * z,
+            ];
+            let (mut t_near, mut t_far, mut axis, mut along) =
+                (f32::NEG_INFINITY, f32::INFINITY, 0u32, ld[0]);
+            for a in 0..3 {
+                let inv = 1.0 / ld[a];
+                let t1 = self.near_m[a] * inv;
+                let t2 = self.far_m[a] * inv;
+                let (n, f) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+                if n > t_near {
+                    t_near = n;
+                    axis = a as u32;
+                    along = ld[a];
+                }
+                t_far = t_far.min(f);
+            }
+            let ok = tested[j] & (t_near <= t_far) & (t_near > t_min) & (t_near < best_t[j]);
+            if ok {
+                best_t[j] = t_near;
+                prim[j] = id;
+                face[j] = 2 * axis + u32::from(along > 0.0);
+            }
         }
     }
 }

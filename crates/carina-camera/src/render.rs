@@ -2,12 +2,17 @@
 //! hit (shadow for colour and depth), then the sensor model; row bands over threads.
 
 use crate::hash::mix64;
-use crate::sensor::{Dropout, SensorModel};
-use crate::shade::{CHUNK, Chunk};
+use crate::primitives::BoxSlab;
+use crate::sensor::{Outcome, SensorModel};
+use crate::shade::Palette;
+use crate::simd::Simd;
+
+mod rows;
 use crate::world::{ObjectMask, RenderScene};
 use crate::{CameraError, Result};
 use carina_core::{CameraIntrinsics, Pose, RgbdFrame};
 use nalgebra::{Matrix3, Vector3};
+use rows::render_rows;
 use std::sync::Mutex;
 
 /// Nearest depth the camera measures (m).
@@ -69,13 +74,13 @@ pub struct RenderStats {
 impl RenderStats {
     /// Counts one hit's sensor outcome: a measured point, or why there is none.
     #[inline]
-    pub(crate) fn count(&mut self, dropout: Option<Dropout>) {
-        match dropout {
-            None => self.valid_points += 1,
-            Some(Dropout::Shadow) => self.dropped_shadow += 1,
-            Some(Dropout::Grazing) => self.dropped_grazing += 1,
-            Some(Dropout::Specular) => self.dropped_specular += 1,
-            Some(Dropout::Speckle) => self.dropped_speckle += 1,
+    pub(crate) fn count(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Measured => self.valid_points += 1,
+            Outcome::Shadow => self.dropped_shadow += 1,
+            Outcome::Grazing => self.dropped_grazing += 1,
+            Outcome::Specular => self.dropped_specular += 1,
+            Outcome::Speckle => self.dropped_speckle += 1,
         }
     }
 
@@ -103,7 +108,7 @@ pub struct SyntheticFrame {
     pub depth_m: Vec<f32>,
     /// Exact depth of the first surface (m), NaN where the ray hits nothing.
     pub exact_depth_m: Vec<f32>,
-    /// Label ids (see [`crate::surface`]), aligned with `color`.
+    /// Label ids (see [`crate::material`]), aligned with `color`.
     pub label: Vec<u8>,
     /// Counters.
     pub stats: RenderStats,
@@ -177,47 +182,33 @@ fn project_rect(
 /// Bit mask of the objects whose rectangle contains `(u, v)` (objects without one: always).
 #[inline]
 pub(crate) fn mask_at(rects: &[Option<Rect>], u: f32, v: f32) -> ObjectMask {
-    let mut m: ObjectMask = 0;
-    for (i, r) in rects.iter().enumerate().take(64) {
-        let hit = match r {
-            None => true,
-            Some(r) => u >= r.u0 && u <= r.u1 && v >= r.v0 && v <= r.v1,
-        };
-        m |= ObjectMask::from(hit) << i;
-    }
-    if rects.len() > 64 {
-        m | (ObjectMask::MAX << 63)
-    } else {
-        m
-    }
+    let mut m = [0];
+    masks_at(rects, &[u], &[v], &mut m);
+    m[0]
 }
 
-/// [`mask_at`] for every pixel `u` of row `v` at once (`out[u]`): the same bits, set by
-/// filling each rectangle's span of pixels instead of testing every rectangle at every pixel.
-fn row_masks(rects: &[Option<Rect>], v: f32, out: &mut [ObjectMask]) {
-    let mut always: ObjectMask = if rects.len() > 64 {
+/// [`mask_at`] of each point `(u[j], v[j])`, rectangle by rectangle over all the points.
+#[inline(always)]
+pub(crate) fn masks_at<const N: usize>(
+    rects: &[Option<Rect>],
+    u: &[f32; N],
+    v: &[f32; N],
+    out: &mut [ObjectMask; N],
+) {
+    let beyond = if rects.len() > 64 {
         ObjectMask::MAX << 63
     } else {
         0
     };
+    *out = [beyond; N];
     for (i, r) in rects.iter().enumerate().take(64) {
-        if r.is_none() {
-            always |= 1 << i;
-        }
-    }
-    out.fill(always);
-    let last = out.len().saturating_sub(1) as f32;
-    for (i, r) in rects.iter().enumerate().take(64) {
-        let Some(r) = r else { continue };
-        // NaN-safe: a rectangle with a NaN bound holds no pixel, as in `mask_at`.
-        if !(v >= r.v0 && v <= r.v1 && r.u0 <= r.u1) {
-            continue;
-        }
-        // For integral u: u ≥ u0 ⇔ u ≥ ⌈u0⌉, and u ≤ u1 ⇔ u ≤ ⌊u1⌋.
-        let (lo, hi) = (r.u0.ceil().max(0.0), r.u1.floor().min(last));
-        if lo <= hi {
-            for m in &mut out[lo as usize..=hi as usize] {
-                *m |= 1 << i;
+        match r {
+            None => out.iter_mut().for_each(|m| *m |= 1 << i),
+            Some(r) => {
+                for j in 0..N {
+                    let inside = (u[j] >= r.u0) & (u[j] <= r.u1) & (v[j] >= r.v0) & (v[j] <= r.v1);
+                    out[j] |= ObjectMask::from(inside) << i;
+                }
             }
         }
     }
@@ -239,7 +230,9 @@ pub(crate) struct Ctx<'a> {
     pub(crate) sensor: SensorModel,
     pub(crate) cos_spec: f32,
     pub(crate) seed: u64,
-    pub(crate) srgb: Vec<u8>,
+    pub(crate) palette: Box<Palette>,
+    /// Each primitive's slab test for the primary rays ([`RenderScene::box_slabs`]).
+    pub(crate) slabs: Vec<Option<BoxSlab>>,
 }
 
 /// The output pixels of one band of rows.
@@ -271,7 +264,7 @@ pub fn render(
     sensor: &SensorModel,
     opts: &RenderOptions,
 ) -> Result<SyntheticFrame> {
-    render_with(scene, view, sensor, opts, Shader::Staged)
+    render_with(scene, view, sensor, opts, Shader::Staged(Simd::detect()))
 }
 
 /// [`render`] with the reference shader, which takes one pixel from its primary ray to its
@@ -286,11 +279,33 @@ pub fn render_per_pixel(
     render_with(scene, view, sensor, opts, Shader::PerPixel)
 }
 
+/// [`render`] with the staged shader compiled for `simd` ([`render`] takes the widest this
+/// CPU runs, [`Simd::detect`]): the same frame, bit for bit, for each of them. The check and
+/// the baseline of the vectorized copies (`tests/shader.rs`, `benches/render.rs`); an error
+/// when this CPU cannot run `simd`.
+pub fn render_staged(
+    scene: &RenderScene,
+    view: &CameraView,
+    sensor: &SensorModel,
+    opts: &RenderOptions,
+    simd: Simd,
+) -> Result<SyntheticFrame> {
+    if !simd.is_available() {
+        return Err(CameraError::invalid(
+            "render",
+            "simd",
+            format!("this CPU cannot run the {} shader", simd.name()),
+        ));
+    }
+    render_with(scene, view, sensor, opts, Shader::Staged(simd))
+}
+
 /// How the pixels of a band are shaded.
 #[derive(Debug, Clone, Copy)]
 enum Shader {
-    /// Stage by stage over chunks of a row ([`crate::shade`]).
-    Staged,
+    /// Stage by stage over chunks of a row ([`crate::shade`]), compiled for this
+    /// instruction set.
+    Staged(Simd),
     /// One pixel at a time ([`crate::shade_reference`]).
     PerPixel,
 }
@@ -348,9 +363,8 @@ fn render_with(
         sensor: *sensor,
         cos_spec: sensor.params.specular_cone_rad.cos() as f32,
         seed: opts.seed,
-        srgb: (0..4096)
-            .map(|i| ((i as f32 / 4095.0).powf(1.0 / 2.2) * 255.0 + 0.5) as u8)
-            .collect(),
+        palette: Palette::new(),
+        slabs: scene.box_slabs(&t.cast()),
     };
     let (w, h) = (k.width_px as usize, k.height_px as usize);
     let n = w * h;
@@ -395,7 +409,7 @@ fn render_with(
                         };
                         let Some((row0, mut px)) = job else { break };
                         match shader {
-                            Shader::Staged => render_rows(&ctx, row0, &mut px, &mut st),
+                            Shader::Staged(simd) => render_rows(&ctx, row0, &mut px, &mut st, simd),
                             Shader::PerPixel => {
                                 crate::shade_reference::render_rows(&ctx, row0, &mut px, &mut st)
                             }
@@ -490,39 +504,5 @@ impl PrimaryRays {
     #[inline]
     pub(crate) fn dir(&self, u: usize, base: &Vector3<f32>) -> Vector3<f32> {
         self.c0 * self.xs[u] + base
-    }
-}
-
-fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut RenderStats) {
-    let w = ctx.k.width_px as usize;
-    let rows = px.depth.len() / w;
-    let rays = PrimaryRays::new(ctx);
-    let (mut pms, mut vms) = (vec![0; w], vec![0; w]);
-    let mut chunk = Chunk::new();
-    let mut ds = [Vector3::zeros(); CHUNK];
-    for r in 0..rows {
-        let v = row0 + r;
-        let base = rays.row_base(v);
-        row_masks(&ctx.cam_prims, v as f32, &mut pms);
-        row_masks(&ctx.cam_vols, v as f32, &mut vms);
-        for u0 in (0..w).step_by(CHUNK) {
-            let u1 = (u0 + CHUNK).min(w);
-            let m = u1 - u0;
-            for (j, d) in ds[..m].iter_mut().enumerate() {
-                *d = rays.dir(u0 + j, &base);
-            }
-            st.rays += m as u64;
-            chunk.clear();
-            ctx.scene.cast_many(
-                &ctx.o,
-                &ds[..m],
-                MIN_DEPTH_M,
-                MAX_DEPTH_M,
-                &pms[u0..u1],
-                &vms[u0..u1],
-                |j, hit| chunk.push(&ds[j], hit, (v * w + u0 + j) as u64),
-            );
-            chunk.shade(ctx, px, r * w + u0, st);
-        }
     }
 }

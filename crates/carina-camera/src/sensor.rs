@@ -80,11 +80,14 @@ impl SensorModel {
     }
 }
 
-/// Why a pixel has no point.
+/// What the sensor makes of a hit: a measured point, or why there is none (the model's steps
+/// 1–4, in the order they are tested).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Dropout {
-    Shadow,
-    Grazing,
-    Specular,
-    Speckle,
+#[repr(u8)]
+pub(crate) enum Outcome {
+    Measured = 0,
+    Shadow = 1,
+    Grazing = 2,
+    Specular = 3,
+    Speckle = 4,
 }

@@ -1,42 +1,60 @@
-//! Shading of one chunk of a row's hits, stage by stage over the chunk's pixels:
+//! Shading of one chunk of a row's pixels, stage by stage over the chunk's lanes:
 //!
+//! 0. **Primary rays** ([`cast`]): the boxes' slab tests for every lane at once, the other
+//!    shapes and the volumes ray by ray, and the hit records written into the lanes.
 //! 1. **Geometry** of every hit (surface point, normal turned toward the camera, projector
-//!    direction, shadow-ray origin, projector pixel, view direction, the two cosines): plain
-//!    arithmetic over arrays, in a loop of fixed length that the compiler vectorizes.
-//! 2. **Shadow rays**, **texture** and the **pixel streams**, each in a loop of its own: short,
-//!    independent iterations that the processor overlaps, where one long chain per pixel made
-//!    every step wait on the one before.
-//! 3. **Colour and dropouts**, one pixel at a time, and the uniform draw behind the depth noise.
-//! 4. **Depth noise** of the measured points (the inverse normal CDF), vectorized again; the
-//!    4.8 % of draws in the tails take the scalar path.
+//!    direction, shadow-ray origin, projector pixel, view direction, the two cosines).
+//! 2. **Shadow rays**: which objects' projector-space rectangles hold each hit's projector
+//!    pixel, for every lane at once; the few hits that some object may shadow cast their ray.
+//! 3. **Texture** (the analytic objects' grain for every lane; the tissue's value noise for
+//!    the tissue lanes) and the **pixel streams** (four uniforms per pixel).
+//! 4. **Colour and sensor outcome** (shadow, grazing, specular, speckle or measured) and the
+//!    uniform behind the depth noise.
+//! 5. **Depth noise** of the measured points (the inverse normal CDF); the 4.8 % of draws in
+//!    the tails take the scalar path.
 //!
+//! Each stage is a loop of fixed length over the lanes without branches, so the compiler
+//! vectorizes it, and [`crate::simd`] compiles the whole a second time for AVX2 and a third
+//! for AVX-512; what cannot be written so (the shadow rays that are cast, the tissue's
+//! texture, the noise's tails, the sRGB lookups) runs lane by lane after the vector loop.
 //! Every value is computed by the same operations in the same order as a shader that takes one
-//! pixel from start to end, so frames are the same bits; only the order of the work differs.
+//! pixel from start to end ([`crate::shade_reference`]), so frames are the same bits; only the
+//! order of the work differs.
 
 use crate::hash::{
-    PixelRng, grain3, in_central_region, inverse_normal_cdf, inverse_normal_cdf_central,
-    value_noise3,
+    PIXEL_DRAWS, in_central_region, inverse_normal_cdf, inverse_normal_cdf_central, pixel_draws,
 };
 use crate::material::Surface;
-use crate::render::{Ctx, Px, RenderStats, mask_at};
-use crate::sensor::Dropout;
+use crate::render::{BACKGROUND_RGB, Ctx, Px, Rect, RenderStats, masks_at};
+use crate::sensor::Outcome;
 use crate::world::{Hit, ObjectMask};
 use nalgebra::Vector3;
 
+mod cast;
+mod look;
+
+pub(crate) use look::{Palette, Surfel, grain, texture};
+use look::{brightness, code, object_grain, tissue_noise};
+
 /// Pixels shaded together.
 pub(crate) const CHUNK: usize = 64;
-/// Texture seed: textures are fixed to the objects (their own frame), not to the capture.
-const TEXTURE_SEED: u64 = 0x7e47_c0de;
 
 type Lanes = [f32; CHUNK];
 
 /// One chunk of consecutive pixels of a row: the primary hits, then the stages' results.
+/// Lanes from `len` on hold no pixel: their values are computed and never used.
 pub(crate) struct Chunk {
     len: usize,
     hit: [bool; CHUNK],
     surface: [Surface; CHUNK],
+    /// The surface's look, per lane ([`Palette`]).
+    albedo: [Lanes; 3],
+    amplitude: Lanes,
+    wet: [bool; CHUNK],
+    tissue: [bool; CHUNK],
+    label: [u8; CHUNK],
     primitive: [usize; CHUNK],
-    tex_m: [[f32; 3]; CHUNK],
+    tex_m: [Lanes; 3],
     pixel: [u64; CHUNK],
     d: [Lanes; 3],
     t: Lanes,
@@ -50,12 +68,14 @@ pub(crate) struct Chunk {
     pu: Lanes,
     pv: Lanes,
     qz: Lanes,
+    prim_mask: [ObjectMask; CHUNK],
+    vol_mask: [ObjectMask; CHUNK],
     lit: [bool; CHUNK],
     tex: Lanes,
-    rng: [PixelRng; CHUNK],
-    grain: Lanes,
+    draws: [[f32; CHUNK]; PIXEL_DRAWS],
+    lin: [Lanes; 3],
+    outcome: [Outcome; CHUNK],
     noise_p: [f64; CHUNK],
-    measured: [bool; CHUNK],
 }
 
 impl Chunk {
@@ -66,8 +86,13 @@ impl Chunk {
             len: 0,
             hit: [false; CHUNK],
             surface: [Surface::None; CHUNK],
+            albedo: [z; 3],
+            amplitude: z,
+            wet: [false; CHUNK],
+            tissue: [false; CHUNK],
+            label: [0; CHUNK],
             primitive: [usize::MAX; CHUNK],
-            tex_m: [[0.0; 3]; CHUNK],
+            tex_m: [z; 3],
             pixel: [0; CHUNK],
             d: [z; 3],
             t: z,
@@ -81,45 +106,57 @@ impl Chunk {
             pu: z,
             pv: z,
             qz: z,
+            prim_mask: [0; CHUNK],
+            vol_mask: [0; CHUNK],
             lit: [false; CHUNK],
             tex: z,
-            rng: [PixelRng::new(0, 0); CHUNK],
-            grain: z,
+            draws: [z; PIXEL_DRAWS],
+            lin: [z; 3],
+            outcome: [Outcome::Measured; CHUNK],
             noise_p: [0.5; CHUNK],
-            measured: [false; CHUNK],
         })
     }
 
-    /// Starts a new chunk.
-    pub(crate) fn clear(&mut self) {
-        self.len = 0;
+    /// Records lane `j`'s primary hit (`None`: the ray hits nothing).
+    #[inline(always)]
+    fn set_hit(&mut self, pal: &Palette, j: usize, hit: Option<Hit>) {
+        self.hit[j] = hit.is_some();
+        let Some(h) = hit else {
+            self.surface[j] = Surface::None;
+            return;
+        };
+        self.set_surface(pal, j, h.surface);
+        self.primitive[j] = h.primitive;
+        for a in 0..3 {
+            self.tex_m[a][j] = h.tex_m[a];
+            self.n[a][j] = h.normal[a];
+        }
+        self.t[j] = h.t;
+        self.bias[j] = h.shadow_bias_m();
     }
 
-    /// Adds the next pixel: its ray direction `d`, its primary hit and its index in the image.
-    pub(crate) fn push(&mut self, d: &Vector3<f32>, hit: Option<Hit>, pixel: u64) {
-        let j = self.len;
-        debug_assert!(j < CHUNK, "chunk full");
+    /// Lane `j`'s normal.
+    #[inline(always)]
+    fn n_at(&self, j: usize) -> Vector3<f32> {
+        lane3(&self.n, j)
+    }
+
+    /// Lane `j`'s surface and its look.
+    #[inline(always)]
+    fn set_surface(&mut self, pal: &Palette, j: usize, s: Surface) {
+        let c = code(s);
+        self.surface[j] = s;
         for a in 0..3 {
-            self.d[a][j] = d[a];
+            self.albedo[a][j] = pal.albedo[c][a];
         }
-        self.hit[j] = hit.is_some();
-        if let Some(h) = &hit {
-            self.surface[j] = h.surface;
-            self.primitive[j] = h.primitive;
-            self.tex_m[j] = h.tex_m;
-            self.t[j] = h.t;
-            for a in 0..3 {
-                self.n[a][j] = h.normal[a];
-            }
-            self.bias[j] = h.shadow_bias_m();
-        } else {
-            self.surface[j] = Surface::None;
-        }
-        self.pixel[j] = pixel;
-        self.len += 1;
+        self.amplitude[j] = pal.texture_amplitude[c];
+        self.wet[j] = pal.wet[c];
+        self.tissue[j] = pal.tissue[c];
+        self.label[j] = pal.label[c];
     }
 
     /// Shades the chunk into `px` from index `i0` (the chunk's first pixel in the band).
+    #[inline(always)]
     pub(crate) fn shade(
         &mut self,
         ctx: &Ctx<'_>,
@@ -129,23 +166,22 @@ impl Chunk {
     ) {
         self.geometry(ctx);
         self.shadows(ctx, st);
-        for j in 0..self.len {
-            self.tex[j] = texture(self.surface[j], self.tex_m[j]);
+        self.texture();
+        for j in 0..CHUNK {
+            let d = pixel_draws(ctx.seed, self.pixel[j]);
+            for (k, u) in d.into_iter().enumerate() {
+                self.draws[k][j] = u;
+            }
         }
-        for j in 0..self.len {
-            let mut rng = PixelRng::new(ctx.seed, self.pixel[j]);
-            self.grain[j] = (rng.uniform() - 0.5) * 0.012;
-            self.rng[j] = rng;
-        }
-        for j in 0..self.len {
-            self.decide(ctx, j, px, i0 + j, st);
-        }
+        self.decide(ctx);
+        self.write(ctx, px, i0, st);
         if ctx.sensor.enabled {
             self.depth_noise(ctx, px, i0);
         }
     }
 
-    /// Stage 1 (vectorized): the geometry of every lane (misses compute unused values).
+    /// Stage 1: the geometry of every lane (misses compute unused values).
+    #[inline(always)]
     fn geometry(&mut self, ctx: &Ctx<'_>) {
         let (o, pr, m) = (ctx.o, ctx.projector, ctx.proj_rot_t);
         let (fx, fy) = (ctx.k.fx_px as f32, ctx.k.fy_px as f32);
@@ -190,71 +226,136 @@ impl Chunk {
         }
     }
 
-    /// Stage 2: whether the projector lights each hit (its shadow ray).
+    /// Stage 2: whether the projector lights each hit. The objects whose projector-space
+    /// rectangle holds the hit's projector pixel are found for every lane at once
+    /// ([`projector_masks`]); only hits with some such object cast their shadow ray.
+    #[inline(always)]
     fn shadows(&mut self, ctx: &Ctx<'_>, st: &mut RenderStats) {
+        projector_masks(
+            &ctx.proj_prims,
+            &self.pu,
+            &self.pv,
+            &self.qz,
+            &self.primitive,
+            &mut self.prim_mask,
+        );
+        projector_masks(
+            &ctx.proj_vols,
+            &self.pu,
+            &self.pv,
+            &self.qz,
+            &[usize::MAX; CHUNK],
+            &mut self.vol_mask,
+        );
         for j in 0..self.len {
             if !self.hit[j] {
                 continue;
             }
             st.rays += 1;
-            self.lit[j] = lit_by_projector(
-                ctx,
-                &lane3(&self.so, j),
-                self.qz[j],
-                self.pu[j],
-                self.pv[j],
-                self.primitive[j],
-            );
+            let (pm, vm) = (self.prim_mask[j], self.vol_mask[j]);
+            self.lit[j] = (pm == 0 && vm == 0) || !occluded(ctx, &lane3(&self.so, j), pm, vm);
         }
     }
 
-    /// Stage 3: colour, dropout and (for a measured point) the noise draw of lane `j`, written
-    /// to pixel `i` of `px`.
-    fn decide(&mut self, ctx: &Ctx<'_>, j: usize, px: &mut Px<'_>, i: usize, st: &mut RenderStats) {
-        self.measured[j] = false;
-        if !self.hit[j] {
-            px.miss(i);
-            return;
+    /// Stage 3a: the texture's brightness factor. The analytic objects' grain is computed for
+    /// every lane; the tissue's two octaves of value noise only for the tissue lanes.
+    #[inline(always)]
+    fn texture(&mut self) {
+        for j in 0..CHUNK {
+            let s = self.surface[j];
+            let p = [self.tex_m[0][j], self.tex_m[1][j], self.tex_m[2][j]];
+            self.tex[j] = brightness(self.amplitude[j], object_grain(s, p));
         }
-        st.hit_pixels += 1;
-        let sf = Surfel {
-            surface: self.surface[j],
-            lit: self.lit[j],
-            n: lane3(&self.n, j),
-            l: lane3(&self.l, j),
-            view: lane3(&self.view, j),
-            cos_v: self.cos_v[j],
-            cos_l: self.cos_l[j],
-            tex: self.tex[j],
-            grain: self.grain[j],
-        };
-        let t = self.t[j];
-        px.exact[i] = t;
-        px.label[i] = sf.surface.label() as u8;
-        px.color[i] = sf.colour(&ctx.srgb);
-        if !ctx.sensor.enabled {
-            px.depth[i] = t;
-            st.valid_points += 1;
-            return;
+        for j in 0..self.len {
+            if self.hit[j] & self.tissue[j] {
+                let s = self.surface[j];
+                let p = [self.tex_m[0][j], self.tex_m[1][j], self.tex_m[2][j]];
+                self.tex[j] = brightness(self.amplitude[j], tissue_noise(s, p));
+            }
         }
-        px.depth[i] = f32::NAN;
-        let mut rng = self.rng[j];
-        let dropout = sf.dropout(ctx, &mut rng);
-        if dropout.is_none() {
-            self.noise_p[j] = rng.normal_p();
-            self.measured[j] = true;
-        }
-        st.count(dropout);
     }
 
-    /// Stage 4: `z' = z + σ(z)·ε` for the measured lanes (`ε` from each lane's noise draw).
+    /// Stage 4: linear colour, sensor outcome and the depth noise's probability of every lane.
+    #[inline(always)]
+    fn decide(&mut self, ctx: &Ctx<'_>) {
+        for j in 0..CHUNK {
+            let sf = Surfel {
+                lit: self.lit[j],
+                n: lane3(&self.n, j),
+                l: lane3(&self.l, j),
+                view: lane3(&self.view, j),
+                cos_v: self.cos_v[j],
+                cos_l: self.cos_l[j],
+                tex: self.tex[j],
+                grain: grain(self.draws[0][j]),
+            };
+            let albedo = [self.albedo[0][j], self.albedo[1][j], self.albedo[2][j]];
+            let lin = sf.linear_colour(albedo, self.wet[j]);
+            for (c, v) in lin.into_iter().enumerate() {
+                self.lin[c][j] = v;
+            }
+            let draws = [
+                self.draws[0][j],
+                self.draws[1][j],
+                self.draws[2][j],
+                self.draws[3][j],
+            ];
+            let (outcome, p) = sf.sense(ctx, self.wet[j], &draws);
+            self.outcome[j] = outcome;
+            self.noise_p[j] = p;
+        }
+    }
+
+    /// Writes the chunk's exact depth, labels, colours and (before the noise) depth to `px`
+    /// from index `i0`, and counts the outcomes.
+    #[inline(always)]
+    fn write(&self, ctx: &Ctx<'_>, px: &mut Px<'_>, i0: usize, st: &mut RenderStats) {
+        let n = self.len;
+        let measured_depth = !ctx.sensor.enabled;
+        let (exact, depth) = (&mut px.exact[i0..i0 + n], &mut px.depth[i0..i0 + n]);
+        let (label, color) = (&mut px.label[i0..i0 + n], &mut px.color[i0..i0 + n]);
+        for j in 0..n {
+            let (hit, t) = (self.hit[j], self.t[j]);
+            exact[j] = if hit { t } else { f32::NAN };
+            depth[j] = if hit & measured_depth { t } else { f32::NAN };
+            label[j] = if hit { self.label[j] } else { 0 };
+        }
+        for (j, c) in color.iter_mut().enumerate() {
+            *c = if self.hit[j] {
+                ctx.palette
+                    .encode([self.lin[0][j], self.lin[1][j], self.lin[2][j]])
+            } else {
+                BACKGROUND_RGB
+            };
+        }
+        let mut counts = [0u64; 5];
+        for j in 0..n {
+            for (k, c) in counts.iter_mut().enumerate() {
+                *c += u64::from(self.hit[j] & (self.outcome[j] as usize == k));
+            }
+        }
+        let hits: u64 = counts.iter().sum();
+        st.hit_pixels += hits;
+        if ctx.sensor.enabled {
+            st.valid_points += counts[Outcome::Measured as usize];
+            st.dropped_shadow += counts[Outcome::Shadow as usize];
+            st.dropped_grazing += counts[Outcome::Grazing as usize];
+            st.dropped_specular += counts[Outcome::Specular as usize];
+            st.dropped_speckle += counts[Outcome::Speckle as usize];
+        } else {
+            st.valid_points += hits;
+        }
+    }
+
+    /// Stage 5: `z' = z + σ(z)·ε` for the measured lanes (`ε` from each lane's noise draw).
+    #[inline(always)]
     fn depth_noise(&mut self, ctx: &Ctx<'_>, px: &mut Px<'_>, i0: usize) {
         let mut eps = [0.0f64; CHUNK];
         for (e, &p) in eps.iter_mut().zip(&self.noise_p) {
             *e = inverse_normal_cdf_central(p);
         }
         for (j, &central) in eps.iter().enumerate().take(self.len) {
-            if !self.measured[j] {
+            if !(self.hit[j] && self.outcome[j] == Outcome::Measured) {
                 continue;
             }
             let p = self.noise_p[j];
@@ -269,13 +370,51 @@ impl Chunk {
     }
 }
 
-/// Whether the projector lights the hit whose shadow ray starts at `so` (world) and meets
-/// the projector's image plane at `(pu, pv)` (`qz`: its depth in the projector's frame), the
-/// hit lying on primitive `primitive` (`usize::MAX`: a voxel).
+/// The objects that may shadow each lane's hit: those whose projector-space rectangle holds
+/// the lane's projector pixel `(pu[j], pv[j])` (every object when the shadow ray does not
+/// reach the projector's image plane, `qz[j]`: its depth in the projector's frame), less the
+/// primitive the hit lies on (`primitive[j]`; `usize::MAX`: a voxel): a ray leaving a convex
+/// primitive's surface cannot re-enter it.
 ///
-/// The shadow ray passes through the projector centre: it maps to one projector pixel, so only
-/// objects whose projector-space rectangle holds that pixel can block it. A ray leaving a
-/// convex primitive's surface cannot re-enter it.
+/// The shadow ray passes through the projector centre, so it maps to one projector pixel and
+/// only those objects can block it.
+#[inline(always)]
+pub(crate) fn projector_masks<const N: usize>(
+    rects: &[Option<Rect>],
+    pu: &[f32; N],
+    pv: &[f32; N],
+    qz: &[f32; N],
+    primitive: &[usize; N],
+    out: &mut [ObjectMask; N],
+) {
+    masks_at(rects, pu, pv, out);
+    for j in 0..N {
+        let m = if qz[j] > 1e-3 {
+            out[j]
+        } else {
+            ObjectMask::MAX
+        };
+        let own = if primitive[j] < 64 {
+            1 << primitive[j]
+        } else {
+            0
+        };
+        out[j] = m & !own;
+    }
+}
+
+/// Whether an object of the masks `pm`, `vm` lies between the hit whose shadow ray starts at
+/// `so` and the projector.
+#[inline]
+fn occluded(ctx: &Ctx<'_>, so: &Vector3<f32>, pm: ObjectMask, vm: ObjectMask) -> bool {
+    ctx.scene
+        .occluded_masked(so, &(ctx.projector - so), 0.0, 1.0, pm, vm)
+}
+
+/// Whether the projector lights the hit whose shadow ray starts at `so` (world) and meets the
+/// projector's image plane at `(pu, pv)`, at depth `qz` in the projector's frame, the hit
+/// lying on primitive `primitive` (`usize::MAX`: a voxel): one lane of [`projector_masks`],
+/// then the shadow ray where some object may block it.
 #[inline]
 pub(crate) fn lit_by_projector(
     ctx: &Ctx<'_>,
@@ -285,111 +424,12 @@ pub(crate) fn lit_by_projector(
     pv: f32,
     primitive: usize,
 ) -> bool {
-    let (pm, vm) = if qz > 1e-3 {
-        (
-            mask_at(&ctx.proj_prims, pu, pv),
-            mask_at(&ctx.proj_vols, pu, pv),
-        )
-    } else {
-        (ObjectMask::MAX, ObjectMask::MAX)
-    };
-    let pm = if primitive < 64 {
-        pm & !(1 << primitive)
-    } else {
-        pm
-    };
-    (pm == 0 && vm == 0)
-        || !ctx
-            .scene
-            .occluded_masked(so, &(ctx.projector - so), 0.0, 1.0, pm, vm)
+    let (mut pm, mut vm) = ([0], [0]);
+    projector_masks(&ctx.proj_prims, &[pu], &[pv], &[qz], &[primitive], &mut pm);
+    projector_masks(&ctx.proj_vols, &[pu], &[pv], &[qz], &[usize::MAX], &mut vm);
+    (pm[0] == 0 && vm[0] == 0) || !occluded(ctx, so, pm[0], vm[0])
 }
 
 fn lane3(a: &[Lanes; 3], j: usize) -> Vector3<f32> {
     Vector3::new(a[0][j], a[1][j], a[2][j])
-}
-
-/// A hit as the colour and the sensor model see it.
-pub(crate) struct Surfel {
-    pub(crate) surface: Surface,
-    /// The projector lights it (its shadow ray is free).
-    pub(crate) lit: bool,
-    /// Unit normal turned toward the camera.
-    pub(crate) n: Vector3<f32>,
-    /// Unit direction to the projector.
-    pub(crate) l: Vector3<f32>,
-    /// Unit direction to the camera.
-    pub(crate) view: Vector3<f32>,
-    pub(crate) cos_v: f32,
-    pub(crate) cos_l: f32,
-    /// Texture brightness factor ([`texture`]).
-    pub(crate) tex: f32,
-    /// Colour grain (the pixel stream's first draw).
-    pub(crate) grain: f32,
-}
-
-impl Surfel {
-    /// Colour: textured albedo, Lambert from the projector, Blinn-Phong on wet tissue.
-    #[inline]
-    pub(crate) fn colour(&self, srgb: &[u8]) -> [u8; 3] {
-        let s = self.surface;
-        let diffuse = if self.lit { self.cos_l.max(0.0) } else { 0.0 };
-        let light = 0.22 + 0.78 * diffuse;
-        let mut spec = 0.0;
-        if self.lit && s.is_wet() {
-            let hv = (self.l + self.view).normalize();
-            let mut c = self.n.dot(&hv).max(0.0);
-            for _ in 0..6 {
-                c *= c;
-            }
-            spec = 0.35 * c;
-        }
-        let alb = s.albedo();
-        let mut rgb = [0u8; 3];
-        for c in 0..3 {
-            let lin = (alb[c] * self.tex * light + spec + self.grain).clamp(0.0, 1.0);
-            rgb[c] = srgb[(lin * 4095.0) as usize];
-        }
-        rgb
-    }
-
-    /// Why the sensor measures no point here, if it does not (the sensor model's steps 1–4);
-    /// draws from `rng` only where the model needs a random decision.
-    #[inline]
-    pub(crate) fn dropout(&self, ctx: &Ctx<'_>, rng: &mut PixelRng) -> Option<Dropout> {
-        let pr = &ctx.sensor.params;
-        let s = self.surface;
-        if !self.lit {
-            Some(Dropout::Shadow)
-        } else if f64::from(self.cos_v) < pr.grazing_min_cos
-            || f64::from(self.cos_l) < pr.grazing_min_cos
-        {
-            Some(Dropout::Grazing)
-        } else if s.is_wet()
-            && (self.n * (2.0 * self.cos_l) - self.l).dot(&self.view) > ctx.cos_spec
-            && f64::from(rng.uniform()) < pr.specular_dropout_prob
-        {
-            Some(Dropout::Specular)
-        } else if s.is_wet() && f64::from(rng.uniform()) < pr.speckle_dropout_prob {
-            Some(Dropout::Speckle)
-        } else {
-            None
-        }
-    }
-}
-
-/// Brightness factor of a surface's texture at `tex_m` (object frame, m).
-#[inline]
-pub(crate) fn texture(s: Surface, tex_m: [f32; 3]) -> f32 {
-    let a = s.texture_amplitude();
-    let t = if s.is_tissue() {
-        let q = |k: f32| [tex_m[0] * k, tex_m[1] * k, tex_m[2] * k];
-        0.65 * value_noise3(q(1.0 / 0.0012), TEXTURE_SEED ^ s as u64)
-            + 0.35 * value_noise3(q(1.0 / 0.0003), TEXTURE_SEED ^ 0x55)
-    } else {
-        grain3(
-            [tex_m[0] / 0.0015, tex_m[1] / 0.0015, tex_m[2] / 0.0015],
-            TEXTURE_SEED ^ s as u64,
-        )
-    };
-    1.0 + a * (2.0 * t - 1.0)
 }

@@ -2,10 +2,10 @@
 //! testing every object's image rectangle at every pixel. [`crate::shade`] must give the same
 //! frames bit for bit (tested); [`crate::render::render_per_pixel`] runs this one.
 
-use crate::hash::PixelRng;
+use crate::hash::{inverse_normal_cdf, pixel_draws};
 use crate::render::{Ctx, MAX_DEPTH_M, MIN_DEPTH_M, PrimaryRays, Px, RenderStats, mask_at};
-use crate::sensor::Dropout;
-use crate::shade::{Surfel, lit_by_projector, texture};
+use crate::sensor::Outcome;
+use crate::shade::{Surfel, grain, lit_by_projector, texture};
 use crate::world::Hit;
 use nalgebra::Vector3;
 
@@ -34,14 +34,14 @@ pub(crate) fn render_rows(ctx: &Ctx<'_>, row0: usize, px: &mut Px<'_>, st: &mut 
             };
             px.depth[i] = f32::NAN;
             st.hit_pixels += 1;
-            let (rgb, dropout, z) = shade(ctx, &d, &hit, pixel, st);
+            let (rgb, outcome, z) = shade(ctx, &d, &hit, pixel, st);
             px.exact[i] = hit.t;
             px.label[i] = hit.surface.label() as u8;
             px.color[i] = rgb;
-            if dropout.is_none() {
+            if outcome == Outcome::Measured {
                 px.depth[i] = z;
             }
-            st.count(dropout);
+            st.count(outcome);
         }
     }
 }
@@ -54,7 +54,7 @@ fn shade(
     hit: &Hit,
     pixel: u64,
     st: &mut RenderStats,
-) -> ([u8; 3], Option<Dropout>, f32) {
+) -> ([u8; 3], Outcome, f32) {
     let p = ctx.o + d * hit.t;
     let mut n = hit.normal;
     if n.dot(d) > 0.0 {
@@ -70,9 +70,8 @@ fn shade(
     let pv = ctx.k.fy_px as f32 * q.y / q.z + ctx.k.cy_px as f32;
     let lit = lit_by_projector(ctx, &so, q.z, pu, pv, hit.primitive);
     let view = -d / d.norm();
-    let mut rng = PixelRng::new(ctx.seed, pixel);
+    let draws = pixel_draws(ctx.seed, pixel);
     let sf = Surfel {
-        surface: hit.surface,
         lit,
         n,
         l,
@@ -80,14 +79,15 @@ fn shade(
         cos_v: n.dot(&view),
         cos_l: n.dot(&l),
         tex: texture(hit.surface, hit.tex_m),
-        grain: (rng.uniform() - 0.5) * 0.012,
+        grain: grain(draws[0]),
     };
-    let rgb = sf.colour(&ctx.srgb);
+    let (s, wet) = (hit.surface, hit.surface.is_wet());
+    let rgb = ctx.palette.encode(sf.linear_colour(s.albedo(), wet));
     if !ctx.sensor.enabled {
-        return (rgb, None, hit.t);
+        return (rgb, Outcome::Measured, hit.t);
     }
-    let dropout = sf.dropout(ctx, &mut rng);
+    let (outcome, p) = sf.sense(ctx, wet, &draws);
     let z = f64::from(hit.t);
-    let noisy = z + ctx.sensor.depth_std_m(z) * rng.normal();
-    (rgb, dropout, noisy as f32)
+    let noisy = z + ctx.sensor.depth_std_m(z) * inverse_normal_cdf(p);
+    (rgb, outcome, noisy as f32)
 }

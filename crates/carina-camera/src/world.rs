@@ -3,7 +3,7 @@
 
 use crate::Result;
 use crate::material::Surface;
-use crate::primitives::{CompiledPrimitive, Primitive};
+use crate::primitives::{BoxSlab, CompiledPrimitive, Primitive};
 use crate::voxel::{VoxelAccel, VoxelHit, VoxelVolume};
 use carina_core::Pose;
 use nalgebra::{Point3, Translation3, Vector3};
@@ -57,10 +57,13 @@ impl Hit {
         if self.voxel_size_m > 0.0 {
             1.5 * self.voxel_size_m
         } else {
-            1e-5
+            PRIMITIVE_SHADOW_BIAS_M
         }
     }
 }
+
+/// How far off an analytic object's surface its shadow ray starts (m).
+pub(crate) const PRIMITIVE_SHADOW_BIAS_M: f32 = 1e-5;
 
 /// World-space bounding corners of some objects.
 pub(crate) type Corners = Vec<[Point3<f64>; 8]>;
@@ -69,7 +72,7 @@ pub(crate) type Corners = Vec<[Point3<f64>; 8]>;
 pub(crate) type ObjectMask = u64;
 
 #[inline]
-fn tested(mask: ObjectMask, i: usize) -> bool {
+pub(crate) fn tested(mask: ObjectMask, i: usize) -> bool {
     i >= 64 || mask & (1 << i) != 0
 }
 
@@ -200,70 +203,21 @@ impl RenderScene {
         self.finish_cast(o, d, t_min, best_t, prim, vol_mask)
     }
 
-    /// [`RenderScene::cast_masked`] for the rays from `o` along each of `ds` (one mask pair
-    /// per ray), handed to `emit(ray index, hit)` in order: the same hits, found primitive by
-    /// primitive over all the rays (each box's ray origin in its own frame computed once)
-    /// rather than ray by ray.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn cast_many(
-        &self,
-        o: &Vector3<f32>,
-        ds: &[Vector3<f32>],
-        t_min: f32,
-        t_max: f32,
-        prim_masks: &[ObjectMask],
-        vol_masks: &[ObjectMask],
-        mut emit: impl FnMut(usize, Option<Hit>),
-    ) {
-        const MAX: usize = 64;
-        let n = ds.len().min(MAX);
-        let mut best_t = [t_max; MAX];
-        let mut prim: [Option<(usize, Vector3<f32>)>; MAX] = [None; MAX];
-        for (i, p) in self.compiled.iter().enumerate() {
-            match p.box_half() {
-                Some(half) => {
-                    let lo = p.local_origin(o);
-                    for j in 0..n {
-                        if tested(prim_masks[j], i)
-                            && let Some((t, nrm)) =
-                                p.box_entry(&half, &lo, &ds[j], t_min, best_t[j])
-                        {
-                            best_t[j] = t;
-                            prim[j] = Some((i, nrm));
-                        }
-                    }
-                }
-                None => {
-                    for j in 0..n {
-                        if tested(prim_masks[j], i)
-                            && let Some((t, nrm)) = p.intersect(o, &ds[j], t_min, best_t[j])
-                        {
-                            best_t[j] = t;
-                            prim[j] = Some((i, nrm));
-                        }
-                    }
-                }
-            }
-        }
-        for j in 0..n {
-            emit(
-                j,
-                self.finish_cast(o, &ds[j], t_min, best_t[j], prim[j], vol_masks[j]),
-            );
-        }
-        // Longer slices than one batch: the rest ray by ray.
-        for j in n..ds.len() {
-            emit(
-                j,
-                self.cast_masked(o, &ds[j], t_min, t_max, prim_masks[j], vol_masks[j]),
-            );
-        }
+    /// The analytic objects, prepared for ray casting.
+    #[inline(always)]
+    pub(crate) fn compiled(&self) -> &[CompiledPrimitive] {
+        &self.compiled
+    }
+
+    /// Each primitive's [`BoxSlab`] for rays from `o` (`None`: not a box).
+    pub(crate) fn box_slabs(&self, o: &Vector3<f32>) -> Vec<Option<BoxSlab>> {
+        self.compiled.iter().map(|p| p.box_slab(o)).collect()
     }
 
     /// The volumes after the primitives (nearest primitive hit `prim` at `best_t`), and the
     /// hit record.
     #[inline]
-    fn finish_cast(
+    pub(crate) fn finish_cast(
         &self,
         o: &Vector3<f32>,
         d: &Vector3<f32>,
@@ -296,16 +250,40 @@ impl RenderScene {
             });
         }
         let (i, n) = prim?;
-        let p = self.compiled[i].local_point(&(o + d * best_t));
-        Some(Hit {
-            t: best_t,
+        Some(self.primitive_hit(o, d, best_t, i, n))
+    }
+
+    /// The hit record of the ray `o + t·d` entering primitive `i` at `t` with outward normal `n`.
+    #[inline(always)]
+    pub(crate) fn primitive_hit(
+        &self,
+        o: &Vector3<f32>,
+        d: &Vector3<f32>,
+        t: f32,
+        i: usize,
+        n: Vector3<f32>,
+    ) -> Hit {
+        let p = self.compiled[i].local_point(&(o + d * t));
+        Hit {
+            t,
             surface: self.compiled[i].surface,
             face_normal: n,
             normal: n,
             tex_m: [p.x, p.y, p.z],
             voxel_size_m: 0.0,
             primitive: i,
-        })
+        }
+    }
+
+    /// Whether a ray with volume mask `vol_mask` tests some volume.
+    #[inline(always)]
+    pub(crate) fn tests_a_volume(&self, vol_mask: ObjectMask) -> bool {
+        let all = if self.volumes.len() >= 64 {
+            ObjectMask::MAX
+        } else {
+            (1 << self.volumes.len()) - 1
+        };
+        vol_mask & all != 0 || self.volumes.len() > 64
     }
 
     /// True when any selected object lies on `o + t·d` for `t` in `(t_min, t_max)`.
