@@ -243,7 +243,10 @@ fn bench_trial_runs_and_prints_its_table() {
 fn bench_camera_refuses_zero_rounds_and_a_missing_scene_naming_them() {
     for (args, want) in [
         (vec!["bench", "camera", "--rounds", "0"], "--rounds"),
-        (vec!["bench", "camera", "no/such/scene.toml"], "no/such/scene.toml"),
+        (
+            vec!["bench", "camera", "no/such/scene.toml"],
+            "no/such/scene.toml",
+        ),
     ] {
         let o = command().args(&args).output().expect("carina runs");
         let t = text(&o);
