@@ -300,15 +300,20 @@ pub(crate) struct LocalFrame {
 }
 
 impl LocalFrame {
-    /// World point `p` in the local frame: `R·(p − c)`, summed left to right as
-    /// `nalgebra`'s matrix-vector product.
+    /// World point `p` in the local frame: `R·(p − c)` ([`rotate`]).
     #[inline(always)]
     pub(crate) fn local_point(&self, p: [f32; 3]) -> [f32; 3] {
-        let (r, c) = (&self.rows, &self.center);
-        let q = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
-        let row = |a: usize| r[a][0] * q[0] + r[a][1] * q[1] + r[a][2] * q[2];
-        [row(0), row(1), row(2)]
+        let c = &self.center;
+        rotate(&self.rows, [p[0] - c[0], p[1] - c[1], p[2] - c[2]])
     }
+}
+
+/// `R·v` for the rotation with rows `rows`, summed left to right as `nalgebra`'s
+/// matrix-vector product.
+#[inline(always)]
+fn rotate(rows: &[[f32; 3]; 3], v: [f32; 3]) -> [f32; 3] {
+    let row = |a: usize| rows[a][0] * v[0] + rows[a][1] * v[1] + rows[a][2] * v[2];
+    [row(0), row(1), row(2)]
 }
 
 /// One box's slab test prepared for the rays from one origin, in a form that a loop over many
@@ -342,14 +347,8 @@ impl BoxSlab {
         prim: &mut [u32; N],
         face: &mut [u32; N],
     ) {
-        let r = &self.rows;
         for j in 0..N {
-            let (x, y, z) = (d[0][j], d[1][j], d[2][j]);
-            let ld = [
-                r[0][0] * x + r[0][1] * y + r[0][2] * z,
-                r[1][0] * x + r[1][1] * y + r[1][2] * z,
-                r[2][0] * x + r[2][1] * y + r[2][2] * z,
-            ];
+            let ld = rotate(&self.rows, [d[0][j], d[1][j], d[2][j]]);
             let (mut t_near, mut t_far, mut axis, mut along) =
                 (f32::NEG_INFINITY, f32::INFINITY, 0u32, ld[0]);
             for a in 0..3 {

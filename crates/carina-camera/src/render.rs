@@ -75,12 +75,26 @@ impl RenderStats {
     /// Counts one hit's sensor outcome: a measured point, or why there is none.
     #[inline]
     pub(crate) fn count(&mut self, outcome: Outcome) {
+        *self.counter(outcome) += 1;
+    }
+
+    /// Counts `counts[k]` hits of the outcome `Outcome::ALL[k]`, for each `k`.
+    #[inline]
+    pub(crate) fn count_all(&mut self, counts: &[u64; Outcome::ALL.len()]) {
+        for (&o, &c) in Outcome::ALL.iter().zip(counts) {
+            *self.counter(o) += c;
+        }
+    }
+
+    /// The counter of one sensor outcome.
+    #[inline]
+    fn counter(&mut self, outcome: Outcome) -> &mut u64 {
         match outcome {
-            Outcome::Measured => self.valid_points += 1,
-            Outcome::Shadow => self.dropped_shadow += 1,
-            Outcome::Grazing => self.dropped_grazing += 1,
-            Outcome::Specular => self.dropped_specular += 1,
-            Outcome::Speckle => self.dropped_speckle += 1,
+            Outcome::Measured => &mut self.valid_points,
+            Outcome::Shadow => &mut self.dropped_shadow,
+            Outcome::Grazing => &mut self.dropped_grazing,
+            Outcome::Specular => &mut self.dropped_specular,
+            Outcome::Speckle => &mut self.dropped_speckle,
         }
     }
 
@@ -230,7 +244,7 @@ pub(crate) struct Ctx<'a> {
     pub(crate) sensor: SensorModel,
     pub(crate) cos_spec: f32,
     pub(crate) seed: u64,
-    pub(crate) palette: Box<Palette>,
+    pub(crate) palette: &'static Palette,
     /// Each primitive's slab test for the primary rays ([`RenderScene::box_slabs`]).
     pub(crate) slabs: Vec<Option<BoxSlab>>,
 }
@@ -363,7 +377,7 @@ fn render_with(
         sensor: *sensor,
         cos_spec: sensor.params.specular_cone_rad.cos() as f32,
         seed: opts.seed,
-        palette: Palette::new(),
+        palette: Palette::get(),
         slabs: scene.box_slabs(&t.cast()),
     };
     let (w, h) = (k.width_px as usize, k.height_px as usize);

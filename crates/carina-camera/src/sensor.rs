@@ -91,3 +91,14 @@ pub(crate) enum Outcome {
     Specular = 3,
     Speckle = 4,
 }
+
+impl Outcome {
+    /// Every outcome, in the order of their codes.
+    pub(crate) const ALL: [Outcome; 5] = [
+        Outcome::Measured,
+        Outcome::Shadow,
+        Outcome::Grazing,
+        Outcome::Specular,
+        Outcome::Speckle,
+    ];
+}

@@ -328,7 +328,7 @@ impl Chunk {
                 BACKGROUND_RGB
             };
         }
-        let mut counts = [0u64; 5];
+        let mut counts = [0u64; Outcome::ALL.len()];
         for j in 0..n {
             for (k, c) in counts.iter_mut().enumerate() {
                 *c += u64::from(self.hit[j] & (self.outcome[j] as usize == k));
@@ -337,11 +337,7 @@ impl Chunk {
         let hits: u64 = counts.iter().sum();
         st.hit_pixels += hits;
         if ctx.sensor.enabled {
-            st.valid_points += counts[Outcome::Measured as usize];
-            st.dropped_shadow += counts[Outcome::Shadow as usize];
-            st.dropped_grazing += counts[Outcome::Grazing as usize];
-            st.dropped_specular += counts[Outcome::Specular as usize];
-            st.dropped_speckle += counts[Outcome::Speckle as usize];
+            st.count_all(&counts);
         } else {
             st.valid_points += hits;
         }

@@ -24,17 +24,25 @@ pub(crate) struct Palette {
     srgb: [u8; 4096],
 }
 
+/// The one palette: the looks are fixed, so it is built once, on the first render.
+static PALETTE: std::sync::LazyLock<Palette> = std::sync::LazyLock::new(Palette::new);
+
 impl Palette {
-    pub(crate) fn new() -> Box<Self> {
+    /// The palette every render reads.
+    pub(crate) fn get() -> &'static Palette {
+        &PALETTE
+    }
+
+    fn new() -> Self {
         let all = (0..SURFACES as u8).map(Surface::from_code);
-        let mut p = Box::new(Self {
+        let mut p = Self {
             albedo: [[0.0; 3]; SURFACES],
             texture_amplitude: [0.0; SURFACES],
             wet: [false; SURFACES],
             tissue: [false; SURFACES],
             label: [0; SURFACES],
             srgb: [0; 4096],
-        });
+        };
         for (c, s) in all.enumerate() {
             p.albedo[c] = s.albedo();
             p.texture_amplitude[c] = s.texture_amplitude();
