@@ -7,7 +7,7 @@ PY    := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SCENE ?= scenes/model_1.toml
 
-.PHONY: test trial trials lint venv oracle bench fit-study models help screenshot e2e
+.PHONY: test trial trials lint venv oracle bench fit-study models segmenter train-env help screenshot e2e
 
 help:
 	@echo "make trial   - run the main job on $(SCENE)"
@@ -16,6 +16,7 @@ help:
 	@echo "make bench   - criterion benchmarks"
 	@echo "make screenshot - a trial's recording in the rerun web viewer, screenshotted (needs chromium)"
 	@echo "make e2e     - the web console in headless chromium (Playwright): supervise, draw, stop"
+	@echo "make train-env - the torch training environment (.venv-train); make segmenter - retrain the box-prompted segmenter"
 
 # The main job: the six-cut resection workflow on the simulated cell (see README).
 trial: $(STAMP)
@@ -74,6 +75,33 @@ models: $(STAMP)
 	cd training && $(CURDIR)/$(PY) -u train.py --train $(CURDIR)/$(TRAIN_DATA)/train_s11 \
 	  --val $(CURDIR)/$(TRAIN_DATA)/val_s12 --test $(CURDIR)/datasets/synthetic_small \
 	  --out $(CURDIR)/models --cache $(CURDIR)/$(TRAIN_DATA)/cache
+
+# The training environment: torch (requirements-train.txt) in its own venv, used only by
+# `make segmenter`. `make test` and `make trial` never need it.
+TRAIN_VENV := .venv-train
+TRAIN_PY   := $(TRAIN_VENV)/bin/python
+TRAIN_STAMP := $(TRAIN_VENV)/.installed
+$(TRAIN_STAMP): requirements-train.txt
+	test -x $(TRAIN_PY) || python3 -m venv $(TRAIN_VENV)
+	$(TRAIN_PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
+	touch $(TRAIN_STAMP)
+
+train-env: $(TRAIN_STAMP)
+
+# Regenerates the box-prompted segmenter's data (trial-like: 2 x 2 renders, the camera
+# 0.45-0.70 m above the target; seeds 31 train, 32 validation, 33 test), trains it with torch
+# (seed 17), exports models/carina_prompt_seg.onnx and writes its card models/prompt_seg_card.json
+# (steps, seeds, data hashes, IoU on every set). About 4 min of data and 8 min of training on
+# 2 cores.
+segmenter: train-env
+	rm -rf $(TRAIN_DATA)/train_s31 $(TRAIN_DATA)/val_s32 $(TRAIN_DATA)/test_s33
+	$(CARGO) run --release -q -p carina -- dataset generate --scenes 800 --seed 31 --resolution 2x2 --distance-m trial --out $(TRAIN_DATA)/train_s31
+	$(CARGO) run --release -q -p carina -- dataset generate --scenes 120 --seed 32 --resolution 2x2 --distance-m trial --out $(TRAIN_DATA)/val_s32
+	$(CARGO) run --release -q -p carina -- dataset generate --scenes 60 --seed 33 --resolution 2x2 --distance-m trial --out $(TRAIN_DATA)/test_s33
+	cd training && $(CURDIR)/$(TRAIN_PY) -u segmenter.py --train $(CURDIR)/$(TRAIN_DATA)/train_s31 \
+	  --val $(CURDIR)/$(TRAIN_DATA)/val_s32 --test $(CURDIR)/$(TRAIN_DATA)/test_s33 \
+	  --test $(CURDIR)/datasets/synthetic_small --steps 2000 --out $(CURDIR)/models \
+	  --cache $(CURDIR)/$(TRAIN_DATA)/cache
 
 # Independent oracles: each compares our code with a third-party implementation. They build in
 # the test profile, with the workspace's features, so that after `make test` nothing recompiles

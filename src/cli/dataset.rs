@@ -36,6 +36,10 @@ pub enum DatasetCommand {
         /// Scene whose cell (UR5, camera mount, sensor model, cautery) is used.
         #[arg(long, default_value = "scenes/model_1.toml")]
         template: PathBuf,
+        /// Camera height range above the target, `NEAR:FAR` in metres (`trial`: 0.45:0.70,
+        /// around the trial's 0.60 m home capture).
+        #[arg(long, default_value = "0.38:0.55")]
+        distance_m: String,
     },
     /// Capture each scene at home (sensor noise on) and write its trachea-labelled points in
     /// the world frame as `<out>/<scene name>_trachea.pcd`.
@@ -61,6 +65,7 @@ pub fn run(args: &DatasetArgs) -> Result<()> {
             out,
             resolution,
             template,
+            distance_m,
         } => {
             let template = Scene::load(template).context("loading the template scene")?;
             let spec = DatasetSpec {
@@ -69,6 +74,7 @@ pub fn run(args: &DatasetArgs) -> Result<()> {
                 resolution: carina_camera::zivid::parse_resolution(resolution)?,
                 out: out.clone(),
                 threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+                distance_m: parse_distance(distance_m)?,
             };
             let summary = generate(&spec, &template, &mut |done, total| {
                 eprint!("\rrendered {done}/{total}")
@@ -93,5 +99,21 @@ pub fn run(args: &DatasetArgs) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// `NEAR:FAR` (metres) or `trial` ([`carina_camera::dataset::TRIAL_DISTANCE_M`]).
+fn parse_distance(text: &str) -> Result<(f64, f64)> {
+    if text == "trial" {
+        return Ok(carina_camera::dataset::TRIAL_DISTANCE_M);
+    }
+    let parse = |part: &str| {
+        part.trim()
+            .parse::<f64>()
+            .with_context(|| format!("--distance-m {text:?}: {part:?} is not a number"))
+    };
+    match text.split_once(':') {
+        Some((near, far)) => Ok((parse(near)?, parse(far)?)),
+        None => anyhow::bail!("--distance-m {text:?}: expected NEAR:FAR in metres, or `trial`"),
     }
 }

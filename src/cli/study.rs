@@ -49,6 +49,8 @@ pub struct StudyArgs {
     /// ONNX perception model (default: the shipped one).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub segmenter: SegmenterArgs,
     /// Hand-eye translation error drawn into each random model: σ per axis (m).
     #[arg(long, default_value_t = 0.0, value_name = "M")]
     pub hand_eye_sigma_m: f64,
@@ -118,6 +120,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         out,
         cuts: args.cuts,
         perception,
+        segmenter: args.segmenter.choice()?,
         progress: !args.quiet,
         errors: study::ErrorSpread {
             hand_eye_sigma_m: args.hand_eye_sigma_m,
@@ -149,6 +152,43 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         );
     }
     report(study::run(&spec)?)
+}
+
+/// Segmenter choice on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SegmenterArg {
+    /// The box-prompted segmenter (`--segmenter-model`, default the shipped one).
+    Prompt,
+    /// The detector's class map cut to the box (the first stand-in, for comparison).
+    ClassMap,
+}
+
+/// `--segmenter` and `--segmenter-model` (shared by `carina trial`, `study` and `bench`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct SegmenterArgs {
+    /// The segmenter the detector's boxes prompt (`--perception model` only).
+    #[arg(long, value_enum, default_value_t = SegmenterArg::Prompt)]
+    pub segmenter: SegmenterArg,
+    /// Box-prompted segmenter file (default: the shipped `models/carina_prompt_seg.onnx`).
+    #[arg(long)]
+    pub segmenter_model: Option<PathBuf>,
+}
+
+impl SegmenterArgs {
+    /// The segmenter these arguments ask for.
+    pub fn choice(&self) -> Result<carina_trial::SegmenterChoice> {
+        use carina_trial::SegmenterChoice;
+        Ok(match (self.segmenter, &self.segmenter_model) {
+            (SegmenterArg::Prompt, None) => SegmenterChoice::Prompt,
+            (SegmenterArg::Prompt, Some(m)) => SegmenterChoice::PromptFile(m.clone()),
+            (SegmenterArg::ClassMap, None) => SegmenterChoice::ClassMap,
+            (SegmenterArg::ClassMap, Some(_)) => {
+                bail!(
+                    "--segmenter-model is for --segmenter prompt; --segmenter class-map uses the detector's model"
+                )
+            }
+        })
+    }
 }
 
 /// The perception of `--perception` and `--model` (shared with `carina bench`).

@@ -56,6 +56,8 @@ pub struct TrialArgs {
     /// ONNX perception model (default: the shipped `models/` one).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub segmenter: super::study::SegmenterArgs,
 }
 
 /// Arguments shared by `carina trial` and `carina scripted`.
@@ -99,7 +101,11 @@ pub struct ScriptedArgs {
     pub common: CommonArgs,
 }
 
-fn options(common: &CommonArgs, perception: PerceptionChoice) -> Result<TrialOptions> {
+fn options(
+    common: &CommonArgs,
+    perception: PerceptionChoice,
+    segmenter: carina_trial::SegmenterChoice,
+) -> Result<TrialOptions> {
     let interrupt = super::interrupt();
     let console = match common.supervisor {
         Some(SupervisorArg::Web) => Some(start_console(common, &interrupt)?),
@@ -116,6 +122,7 @@ fn options(common: &CommonArgs, perception: PerceptionChoice) -> Result<TrialOpt
         record: !common.no_record,
         rerun_connect: common.rerun_connect.clone(),
         perception,
+        segmenter,
         quiet: false,
         interrupt,
         console,
@@ -169,15 +176,8 @@ fn report(outcome: TrialOutcome) -> Result<()> {
 
 /// Runs `carina trial`.
 pub fn run(args: &TrialArgs) -> Result<()> {
-    let perception = match (args.perception, &args.model) {
-        (PerceptionArg::Model, None) => PerceptionChoice::Model,
-        (PerceptionArg::Model, Some(m)) => PerceptionChoice::ModelFile(m.clone()),
-        (PerceptionArg::Truth, None) => PerceptionChoice::Truth,
-        (PerceptionArg::Truth, Some(_)) => {
-            bail!("--model is for --perception model; --perception truth uses no model")
-        }
-    };
-    let opts = options(&args.common, perception)?;
+    let perception = super::study::perception_choice(args.perception, &args.model)?;
+    let opts = options(&args.common, perception, args.segmenter.choice()?)?;
     let outcome = match (args.backend, &args.scene, &args.config) {
         (Backend::Sim, Some(scene), None) => sim::run(scene, &opts)?,
         (Backend::Sim, None, _) => {
@@ -197,7 +197,11 @@ pub fn run(args: &TrialArgs) -> Result<()> {
 
 /// Runs `carina scripted`.
 pub fn run_scripted(args: &ScriptedArgs) -> Result<()> {
-    let mut opts = options(&args.common, PerceptionChoice::Truth)?;
+    let mut opts = options(
+        &args.common,
+        PerceptionChoice::Truth,
+        carina_trial::SegmenterChoice::ClassMap,
+    )?;
     if opts.out.is_none() {
         // Its own default folder, so it never overwrites the perception trial's.
         let name = carina_core::scene::Scene::load(&args.scene)?.name;

@@ -16,6 +16,7 @@ fn generated_dataset_is_consistent_and_deterministic() {
         resolution: CameraResolution::Sub4x4,
         out: out.to_path_buf(),
         threads: 2,
+        distance_m: carina_camera::dataset::DEFAULT_DISTANCE_M,
     };
     let mut calls = 0;
     let summary = generate(&spec(dir.path()), &template, &mut |_, _| calls += 1).unwrap();

@@ -53,6 +53,23 @@ pub enum PerceptionFlag {
         /// The largest growth factor that raises no flag.
         max_growth: f64,
     },
+    /// Pixels the detector sees as gripper lie inside the trachea mask (the paper's fault: the
+    /// wall fit would take the jaws for tissue).
+    GripperInTrachea {
+        /// Share of the gripper's pixels that lie inside the trachea mask.
+        fraction: f64,
+        /// The largest share that raises no flag.
+        max_fraction: f64,
+    },
+    /// The segmenter's own quality score of a mask is low.
+    LowSegmenterQuality {
+        /// The class whose mask it is.
+        class: DetectionClass,
+        /// The segmenter's predicted IoU of the mask.
+        predicted_iou: f64,
+        /// The least predicted IoU that raises no flag.
+        min_iou: f64,
+    },
 }
 
 impl PerceptionFlag {
@@ -63,6 +80,8 @@ impl PerceptionFlag {
             Self::LowValidDepth { .. } => "low_valid_depth",
             Self::TumorOutsideTrachea { .. } => "tumor_outside_trachea",
             Self::TumorAreaJump { .. } => "tumor_area_jump",
+            Self::GripperInTrachea { .. } => "gripper_in_trachea",
+            Self::LowSegmenterQuality { .. } => "low_segmenter_quality",
         }
     }
 
@@ -88,6 +107,21 @@ impl PerceptionFlag {
             ),
             Self::TumorAreaJump { ratio, max_growth } => format!(
                 "tumor box area ×{ratio:.2} since the last cycle (resection only shrinks it; at most ×{max_growth:.1} expected)"
+            ),
+            Self::GripperInTrachea {
+                fraction,
+                max_fraction,
+            } => format!(
+                "{:.0} % of the gripper lies inside the trachea mask (at most {:.0} % expected)",
+                fraction * 100.0,
+                max_fraction * 100.0
+            ),
+            Self::LowSegmenterQuality {
+                class,
+                predicted_iou,
+                min_iou,
+            } => format!(
+                "the segmenter rates its {class:?} mask at IoU {predicted_iou:.2} (at least {min_iou:.2} expected)"
             ),
         }
     }

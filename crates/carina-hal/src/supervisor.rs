@@ -4,7 +4,8 @@ pub use carina_core::detection::{DetectionClass, LabeledBox, PerceptionFlag};
 use carina_core::{CutPath, RgbdFrame};
 use serde::{Deserialize, Serialize};
 
-/// What the supervisor is shown before segmentation.
+/// What the supervisor is shown before the segmentation is used: the detector's boxes, and the
+/// flags of the boxes and of their masks (the workflow segments the detector's boxes first).
 #[derive(Debug, Clone, Copy)]
 pub struct SegmentationReview<'a> {
     /// Resection cycle (0-based).
@@ -15,7 +16,7 @@ pub struct SegmentationReview<'a> {
     pub detections: &'a [LabeledBox],
     /// Detections below this score need the supervisor.
     pub score_threshold: f64,
-    /// What the detections' checks point out (empty: nothing).
+    /// What the checks of the detections and of their masks point out (empty: nothing).
     pub flags: &'a [PerceptionFlag],
 }
 

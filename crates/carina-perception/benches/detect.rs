@@ -3,6 +3,10 @@
 //! baseline model run through the same pipeline in the same process (the ratio is the CNN's
 //! cost over preprocessing + class map + boxes).
 //!
+//! The `perceive` group times what a trial cycle runs on one 1224 × 1024 frame on one thread:
+//! detect, then segment the trachea and the tumor box, with the box-prompted segmenter and with
+//! the class-map stand-in in the same run.
+//!
 //! `cargo bench -p carina-perception --bench detect` (needs ONNX Runtime: `make venv`).
 //! Frames are cycled so that `OnnxPerception`'s one-frame cache never answers.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
@@ -11,8 +15,10 @@
 mod common;
 
 use carina_core::RgbdFrame;
-use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
-use carina_perception::{BASELINE_MODEL, DEFAULT_MODEL, Detector};
+use carina_perception::onnx::{OnnxPerception, OnnxPromptSegmenter, find_onnxruntime};
+use carina_perception::{
+    BASELINE_MODEL, DEFAULT_MODEL, Detector, PROMPT_SEGMENTER_MODEL, Segmenter, segment_frame,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
@@ -43,6 +49,24 @@ fn bench(c: &mut Criterion) {
                 })
             });
         }
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("perceive");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    let detector = OnnxPerception::load(&root.join(DEFAULT_MODEL), &ort).unwrap();
+    let prompt = OnnxPromptSegmenter::load(&root.join(PROMPT_SEGMENTER_MODEL), &ort).unwrap();
+    let segmenters: [(&str, &dyn Segmenter); 2] =
+        [("prompt_segmenter", &prompt), ("class_map", &detector)];
+    for (name, segmenter) in segmenters {
+        let mut i = 0;
+        g.bench_function(format!("{name}/1224x1024"), |b| {
+            b.iter(|| {
+                i = (i + 1) % big.len();
+                let boxes = detector.detect(&big[i]).unwrap();
+                black_box(segment_frame(segmenter, &big[i], &boxes).unwrap())
+            })
+        });
     }
     g.finish();
 }

@@ -175,7 +175,13 @@ impl ClassMap {
     /// largest one and at least [`MIN_AREA_FRACTION`] of the image; the score is the mean
     /// class probability over the pixels of those components.
     pub fn detect(&self, class: DetectionClass) -> Option<LabeledBox> {
-        let comps = self.components(class_of(class));
+        let (bbox, score) = self.detect_label(class_of(class))?;
+        Some(LabeledBox { class, bbox, score })
+    }
+
+    /// [`ClassMap::detect`] for any label id (the gripper's, say): the box and the score.
+    pub fn detect_label(&self, id: u8) -> Option<(Box2, f64)> {
+        let comps = self.components(id);
         let largest = comps.iter().map(|c| c.0).max()?;
         let min_area = (MIN_AREA_FRACTION * self.label.len() as f64).ceil() as usize;
         let keep_area = ((KEEP_FRACTION * largest as f64).ceil() as usize).max(min_area.max(1));
@@ -192,42 +198,24 @@ impl ClassMap {
                 max_y_px: bbox.max_y_px.max(b.max_y_px),
             };
         }
-        Some(LabeledBox {
-            class,
-            bbox,
-            score: (conf / area as f64).clamp(0.0, 1.0),
-        })
+        Some((bbox, (conf / area as f64).clamp(0.0, 1.0)))
     }
 
     /// Pixels of `prompt.class` whose centre `(u, v)` lies in the prompt box
     /// (`min ≤ u < max`). Errors on a non-finite or empty box.
     pub fn segment_in_box(&self, prompt: &LabeledBox) -> Result<Mask> {
-        let b = &prompt.bbox;
-        for (field, v) in [
-            ("min_x_px", b.min_x_px),
-            ("min_y_px", b.min_y_px),
-            ("max_x_px", b.max_x_px),
-            ("max_y_px", b.max_y_px),
-        ] {
-            if !v.is_finite() {
-                return Err(PerceptionError::InvalidBox {
-                    field,
-                    reason: format!("must be finite, got {v}"),
-                });
-            }
-        }
-        if b.area_px2() <= 0.0 {
-            return Err(PerceptionError::InvalidBox {
-                field: "max_x_px/max_y_px",
-                reason: format!("box is empty: {b:?}"),
-            });
-        }
-        let class = class_of(prompt.class);
+        self.label_in_box(class_of(prompt.class), &prompt.bbox)
+    }
+
+    /// Pixels of label `id` whose centre lies in `b` ([`ClassMap::segment_in_box`] for any
+    /// label id).
+    pub fn label_in_box(&self, id: u8, b: &Box2) -> Result<Mask> {
+        crate::geometry::check_prompt_box(b)?;
         let w = self.width_px as usize;
         let data = (0..self.label.len())
             .map(|i| {
                 let (u, v) = ((i % w) as f64, (i / w) as f64);
-                self.label[i] == class
+                self.label[i] == id
                     && u >= b.min_x_px
                     && u < b.max_x_px
                     && v >= b.min_y_px

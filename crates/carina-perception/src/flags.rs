@@ -2,8 +2,8 @@
 //! review ([`PerceptionFlag`]). Each is a check a careful person makes before trusting a
 //! snapshot; the thresholds come from the geometry of the procedure, not from any model.
 
-use crate::best_box;
-use carina_core::{Box2, DetectionClass, LabeledBox, PerceptionFlag, RgbdFrame};
+use crate::{Segmentation, best_box};
+use carina_core::{Box2, DetectionClass, LabeledBox, Mask, PerceptionFlag, RgbdFrame};
 
 /// Least share of the trachea box's pixels with a depth point. The structured-light model drops
 /// a few per cent of points (shadow, grazing, specular); with half the trachea region missing,
@@ -19,6 +19,56 @@ pub const MAX_TUMOR_OUTSIDE_FRACTION: f64 = 0.25;
 /// paper's char-counted-as-tumor fault, not a cut. (It may shrink by any factor: each cut takes
 /// a larger share of what is left, the last one all of it.)
 pub const MAX_TUMOR_AREA_GROWTH: f64 = 1.5;
+
+/// Least predicted IoU of a mask that raises no flag: the paper's 0.7 score gate for the
+/// detector's boxes (below it a person is asked), applied to the segmenter's rating of its own
+/// masks.
+pub const MIN_SEGMENTER_QUALITY: f64 = 0.7;
+/// Largest share of the gripper's pixels that may lie inside the trachea mask. Where the jaws
+/// touch the trachea in view the two masks share a boundary band a pixel or two wide, a
+/// minority of a compact object's pixels (a quarter of a 16 px square for a 2 px band all
+/// round); more than half of the jaws inside the mask means the segmenter took them for wall,
+/// the paper's fault, which would pull the wall fit toward the instrument.
+pub const MAX_GRIPPER_IN_TRACHEA_FRACTION: f64 = 0.5;
+
+/// The flags of a segmentation: masks the segmenter itself rates below
+/// [`MIN_SEGMENTER_QUALITY`], and gripper pixels (`gripper`, the detector's, when it has a
+/// gripper class) inside the trachea mask.
+pub fn segmentation_flags(seg: &Segmentation, gripper: Option<&Mask>) -> Vec<PerceptionFlag> {
+    let mut flags = Vec::new();
+    for (class, quality) in [
+        (DetectionClass::Trachea, seg.trachea_quality),
+        (DetectionClass::Tumor, seg.tumor_quality),
+    ] {
+        if let Some(q) = quality.filter(|q| *q < MIN_SEGMENTER_QUALITY) {
+            flags.push(PerceptionFlag::LowSegmenterQuality {
+                class,
+                predicted_iou: q,
+                min_iou: MIN_SEGMENTER_QUALITY,
+            });
+        }
+    }
+    if let Some(g) = gripper.filter(|g| g.data.len() == seg.trachea_mask.data.len()) {
+        let jaws = g.data.iter().filter(|p| **p).count();
+        let inside = seg
+            .trachea_mask
+            .data
+            .iter()
+            .zip(&g.data)
+            .filter(|(t, g)| **t && **g)
+            .count();
+        if jaws > 0 {
+            let fraction = inside as f64 / jaws as f64;
+            if fraction > MAX_GRIPPER_IN_TRACHEA_FRACTION {
+                flags.push(PerceptionFlag::GripperInTrachea {
+                    fraction,
+                    max_fraction: MAX_GRIPPER_IN_TRACHEA_FRACTION,
+                });
+            }
+        }
+    }
+    flags
+}
 
 /// The flags of `detections` (the detector's boxes, at most one per class) on `frame`;
 /// `last_tumor_box_area_px2` is the area of the tumor box the previous cycle segmented with,
@@ -91,7 +141,7 @@ fn valid_depth_fraction(frame: &RgbdFrame, bbox: &Box2) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use carina_core::{CameraIntrinsics, Pose};
+    use carina_core::{CameraIntrinsics, PointCloud, Pose};
 
     const W: u32 = 100;
     const H: u32 = 80;
@@ -174,6 +224,51 @@ mod tests {
         for flag in perception_flags(&frame(70), &[trachea, off], Some(40.0)) {
             assert!(!flag.describe().is_empty());
         }
+    }
+
+    fn segmentation(trachea_cols: std::ops::Range<usize>, quality: Option<f64>) -> Segmentation {
+        let trachea = (0..(W * H) as usize)
+            .map(|i| trachea_cols.contains(&(i % W as usize)))
+            .collect();
+        let empty = PointCloud::new(carina_core::Frame::World, Vec::new());
+        Segmentation {
+            trachea_mask: Mask::from_data(W, H, trachea).unwrap_or_else(|e| panic!("{e}")),
+            tumor_mask: Mask::empty(W, H),
+            trachea_quality: quality,
+            tumor_quality: Some(0.95),
+            trachea_cloud_in_world: empty.clone(),
+            tumor_cloud_in_world: empty,
+        }
+    }
+
+    #[test]
+    fn low_quality_masks_and_gripper_in_the_trachea_mask_are_flagged() {
+        // The gripper in columns 90..100.
+        let gripper = Mask::from_data(
+            W,
+            H,
+            (0..(W * H) as usize)
+                .map(|i| i % W as usize >= 90)
+                .collect(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        // Trachea mask 10..90: no overlap, good quality: nothing.
+        assert!(segmentation_flags(&segmentation(10..90, Some(0.9)), Some(&gripper)).is_empty());
+        // No quality score and no gripper mask: nothing to judge.
+        assert!(segmentation_flags(&segmentation(10..100, None), None).is_empty());
+        // Sharing a boundary band with the jaws (2 of their 10 columns): not flagged.
+        assert!(segmentation_flags(&segmentation(10..92, Some(0.9)), Some(&gripper)).is_empty());
+        // The trachea mask over 6 of the jaws' 10 columns.
+        let f = segmentation_flags(&segmentation(10..96, Some(0.9)), Some(&gripper));
+        assert_eq!(names(&f), ["gripper_in_trachea"]);
+        let PerceptionFlag::GripperInTrachea { fraction, .. } = f[0] else {
+            panic!("{f:?}")
+        };
+        assert!((fraction - 0.6).abs() < 1e-12, "{fraction}");
+        // The segmenter rates its trachea mask below the gate.
+        let f = segmentation_flags(&segmentation(10..90, Some(0.5)), Some(&gripper));
+        assert_eq!(names(&f), ["low_segmenter_quality"]);
+        assert!(!f[0].describe().is_empty());
     }
 
     #[test]

@@ -101,5 +101,29 @@ pub fn mask_box(mask: &Mask) -> Option<Box2> {
     })
 }
 
+/// A prompt box must be finite and hold some area.
+pub(crate) fn check_prompt_box(b: &Box2) -> Result<()> {
+    for (field, v) in [
+        ("min_x_px", b.min_x_px),
+        ("min_y_px", b.min_y_px),
+        ("max_x_px", b.max_x_px),
+        ("max_y_px", b.max_y_px),
+    ] {
+        if !v.is_finite() {
+            return Err(PerceptionError::InvalidBox {
+                field,
+                reason: format!("must be finite, got {v}"),
+            });
+        }
+    }
+    if b.area_px2() <= 0.0 {
+        return Err(PerceptionError::InvalidBox {
+            field: "max_x_px/max_y_px",
+            reason: format!("box is empty: {b:?}"),
+        });
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests;

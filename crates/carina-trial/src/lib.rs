@@ -26,8 +26,8 @@ pub mod ur;
 pub use error::{Result, TrialError};
 
 use carina_core::scene::SupervisorPolicy;
-use carina_perception::DEFAULT_MODEL;
-use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
+use carina_perception::onnx::{OnnxPerception, OnnxPromptSegmenter, find_onnxruntime};
+use carina_perception::{DEFAULT_MODEL, PROMPT_SEGMENTER_MODEL, Segmenter};
 use std::path::{Path, PathBuf};
 
 /// Which perception the workflow runs on.
@@ -41,6 +41,20 @@ pub enum PerceptionChoice {
     /// The simulated cell's ground-truth labels (sim only): boxes and masks from the label
     /// image of each capture, so the run tests everything but perception.
     Truth,
+}
+
+/// Which segmenter the detector's boxes prompt (with [`PerceptionChoice::Truth`] none: the
+/// labels give the masks).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum SegmenterChoice {
+    /// The box-prompted segmenter: the given file, else the shipped `models/` one.
+    #[default]
+    Prompt,
+    /// This box-prompted segmenter file.
+    PromptFile(PathBuf),
+    /// The detector's own class map cut to the box (the first stand-in: a box can remove
+    /// pixels from the mask but never add them).
+    ClassMap,
 }
 
 /// Options shared by both backends.
@@ -62,6 +76,8 @@ pub struct TrialOptions {
     pub rerun_connect: Option<String>,
     /// The perception.
     pub perception: PerceptionChoice,
+    /// The segmenter the perception's boxes prompt.
+    pub segmenter: SegmenterChoice,
     /// Print nothing while running (studies run many trials at once).
     pub quiet: bool,
     /// Raised (by a signal handler) to stop the run safely: the cautery goes off, the arm
@@ -78,25 +94,58 @@ fn build_root() -> PathBuf {
     carina_core::fixtures::workspace_root()
 }
 
+/// A shipped file under the current folder, else under the build's workspace.
+fn shipped(relative: &str) -> PathBuf {
+    let here = PathBuf::from(relative);
+    if here.is_file() {
+        here
+    } else {
+        build_root().join(relative)
+    }
+}
+
 /// The perception model a trial loads: `model`, else the shipped one under the current folder,
 /// else under the build's workspace.
 pub fn model_path(model: Option<&Path>) -> PathBuf {
-    match model {
-        Some(m) => m.to_path_buf(),
-        None => {
-            let here = PathBuf::from(DEFAULT_MODEL);
-            if here.is_file() {
-                here
-            } else {
-                build_root().join(DEFAULT_MODEL)
-            }
+    model.map_or_else(|| shipped(DEFAULT_MODEL), Path::to_path_buf)
+}
+
+/// The detector and the segmenter a trial runs, loaded.
+#[derive(Debug)]
+pub struct LoadedPerception {
+    /// The class-map model: the detector (and the segmenter with [`SegmenterChoice::ClassMap`]).
+    pub detector: OnnxPerception,
+    /// Its file.
+    pub model_path: PathBuf,
+    /// The box-prompted segmenter, unless [`SegmenterChoice::ClassMap`].
+    pub prompt: Option<(OnnxPromptSegmenter, PathBuf)>,
+}
+
+impl LoadedPerception {
+    /// The segmenter the boxes prompt.
+    pub fn segmenter(&self) -> &dyn Segmenter {
+        match &self.prompt {
+            Some((p, _)) => p,
+            None => &self.detector,
+        }
+    }
+
+    /// `detector file` or `detector file + segmenter file`, for reports.
+    pub fn describe(&self) -> String {
+        match &self.prompt {
+            Some((_, p)) => format!("{} + {}", self.model_path.display(), p.display()),
+            None => self.model_path.display().to_string(),
         }
     }
 }
 
-/// Loads the perception model ([`model_path`]) and ONNX Runtime, found by `find_onnxruntime`
-/// from the current folder, then from the build's workspace.
-pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)> {
+/// Loads the perception model ([`model_path`]), the segmenter `segmenter` asks for, and ONNX
+/// Runtime, found by `find_onnxruntime` from the current folder, then from the build's
+/// workspace.
+pub fn load_perception(
+    model: Option<&Path>,
+    segmenter: &SegmenterChoice,
+) -> Result<LoadedPerception> {
     let model_path = model_path(model);
     let cwd = std::env::current_dir().map_err(|source| TrialError::Io {
         path: ".".into(),
@@ -106,8 +155,21 @@ pub fn load_perception(model: Option<&Path>) -> Result<(OnnxPerception, PathBuf)
         Ok(p) => p,
         Err(first) => find_onnxruntime(&build_root()).map_err(|_| first)?,
     };
-    let perception = OnnxPerception::load(&model_path, &dylib)?;
-    Ok((perception, model_path))
+    let detector = OnnxPerception::load(&model_path, &dylib)?;
+    let prompt_path = match segmenter {
+        SegmenterChoice::Prompt => Some(shipped(PROMPT_SEGMENTER_MODEL)),
+        SegmenterChoice::PromptFile(p) => Some(p.clone()),
+        SegmenterChoice::ClassMap => None,
+    };
+    let prompt = match prompt_path {
+        Some(p) => Some((OnnxPromptSegmenter::load(&p, &dylib)?, p)),
+        None => None,
+    };
+    Ok(LoadedPerception {
+        detector,
+        model_path,
+        prompt,
+    })
 }
 
 /// Creates the output folder.

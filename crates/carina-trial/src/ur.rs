@@ -72,7 +72,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("sim_results").join("trial_ur"));
     create_out(&out)?;
-    let (perception, model_path) = crate::load_perception(model_file)?;
+    let perception = crate::load_perception(model_file, &opts.segmenter)?;
     eprintln!(
         "[1/3] reading the arms' kinematics calibrations, connecting to the UR10e and the UR5 ..."
     );
@@ -256,8 +256,8 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
             carina_workflow::run(
                 dev,
                 Perception {
-                    detector: &perception,
-                    segmenter: &perception,
+                    detector: &perception.detector,
+                    segmenter: perception.segmenter(),
                 },
                 &model,
                 &pcfg,
@@ -287,7 +287,7 @@ pub fn run(config: &Path, opts: &TrialOptions) -> Result<TrialOutcome> {
         } else {
             "interactive (terminal)"
         },
-        perception_model: model_path.display().to_string(),
+        perception_model: perception.describe(),
         cuts_planned: planner.cuts,
         workflow: WorkflowSummary::of(&report),
         wall_time_s: wall.elapsed().as_secs_f64(),

@@ -288,6 +288,8 @@ pub fn record(rec: &Recorder, demo: &Demo) -> Result<Vec<(String, usize)>> {
             tumor_cloud_in_world: cloud_in_world(&frame, &tumor_mask),
             trachea_mask,
             tumor_mask,
+            trachea_quality: None,
+            tumor_quality: None,
         };
         obs.segmented(cycle, &boxes, &seg);
 

@@ -19,7 +19,7 @@ pub mod state;
 use crate::capture::SyntheticCamera;
 use crate::material::{CLASS_NAMES, OBJECT_CLASSES};
 use crate::mount::{CameraMount, looking_down};
-use crate::render::{CameraView, RenderOptions, render};
+use crate::render::{CameraView, RenderOptions, SyntheticFrame, render};
 use crate::sensor::SensorModel;
 use crate::{CameraError, Result, zivid};
 use carina_core::io::capture::{PoseJson, write_depth_png, write_png};
@@ -44,7 +44,16 @@ pub struct DatasetSpec {
     pub out: PathBuf,
     /// Render threads.
     pub threads: usize,
+    /// Range `[near, far)` of the camera's height above the target point, in metres
+    /// ([`DEFAULT_DISTANCE_M`] unless the data should look like a trial's, see
+    /// [`TRIAL_DISTANCE_M`]).
+    pub distance_m: (f64, f64),
 }
+
+/// The generator's first camera distances (the test set `datasets/synthetic_small`).
+pub const DEFAULT_DISTANCE_M: (f64, f64) = (0.38, 0.55);
+/// Distances around the trial's 0.60 m home capture, #15's trial-like range.
+pub const TRIAL_DISTANCE_M: (f64, f64) = (0.45, 0.70);
 
 /// Summary of a generated dataset.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -65,6 +74,105 @@ struct ImageMeta<'a> {
     valid_points: u64,
 }
 
+/// One labeled snapshot, in memory (what [`generate`] writes for each image).
+#[derive(Debug)]
+pub struct LabeledSnapshot {
+    /// The rendered frame (colour, depth, labels, intrinsics, where the camera stood).
+    pub frame: SyntheticFrame,
+    /// The sampled procedure state.
+    pub state: state::SampleState,
+    /// The random camera pose was out of the UR5's reach, so the home pose was used.
+    pub ik_fallback: bool,
+}
+
+/// Renders the labeled snapshots of a [`DatasetSpec`] one at a time, without writing files.
+pub struct SnapshotGenerator<'a> {
+    spec: &'a DatasetSpec,
+    template: &'a Scene,
+    mount: CameraMount,
+    base_cam: SyntheticCamera,
+    sensor: SensorModel,
+}
+
+impl<'a> SnapshotGenerator<'a> {
+    /// Checks the spec and builds the cell of `template` (UR5, mount, cautery, sensor model).
+    pub fn new(spec: &'a DatasetSpec, template: &'a Scene) -> Result<Self> {
+        let (near, far) = spec.distance_m;
+        if !(near.is_finite() && far.is_finite() && 0.0 < near && near < far) {
+            return Err(carina_core::error::Invalid::new(
+                "DatasetSpec",
+                "distance_m",
+                format!("must satisfy 0 < near < far, got {near}..{far} m"),
+            )
+            .into());
+        }
+        let mut sensor = SensorModel::from_config(&template.camera);
+        sensor.enabled = true;
+        sensor.validate("dataset template scene")?;
+        Ok(Self {
+            spec,
+            template,
+            mount: CameraMount::from_scene(template)?,
+            base_cam: SyntheticCamera::from_scene(template, None)?,
+            sensor,
+        })
+    }
+
+    /// Snapshot `i` (0-based) of the spec: a function of the spec's seed and `i` only.
+    pub fn snapshot(&self, i: usize) -> Result<LabeledSnapshot> {
+        let (spec, template) = (self.spec, self.template);
+        let (near, far) = spec.distance_m;
+        let k = zivid::intrinsics(spec.resolution);
+        let home = template.robots.ur5.home_q_rad;
+        let pitch = template.planner.pitch_rad;
+        let mut sample = state::random_sample(spec.seed, i as u64, &template.cautery, pitch)?;
+        let rng = &mut sample.rng;
+        let target = sample.model.world_from_trachea()
+            * Point3::new(
+                rng.random_range(-0.01..0.01),
+                rng.random_range(-0.01..0.01),
+                0.0,
+            );
+        let yaw = std::f64::consts::FRAC_PI_2 + rng.random_range(-0.35..0.35);
+        let down = looking_down(target, rng.random_range(near..far), yaw)?;
+        let tilt_axis = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            0.0,
+        );
+        let tilt = nalgebra::Unit::try_new(tilt_axis, 1e-9)
+            .map_or(UnitQuaternion::identity(), |a| {
+                UnitQuaternion::from_axis_angle(&a, rng.random_range(0.0..0.14))
+            });
+        // Tilt about the target point, so it stays in view.
+        let want: Pose = Pose::from_parts(target.coords.into(), tilt)
+            * Pose::from_parts((-target.coords).into(), UnitQuaternion::identity())
+            * down;
+        let (world_from_camera, ik_fallback) = match self.mount.ik_for_camera(&want, &home) {
+            Ok(q) => (self.mount.world_from_camera(&q), false),
+            Err(_) => (self.base_cam.view.world_from_camera, true),
+        };
+        let view = CameraView {
+            intrinsics: k,
+            world_from_camera,
+        };
+        let frame = render(
+            &sample.world,
+            &view,
+            &self.sensor,
+            &RenderOptions {
+                threads: spec.threads,
+                seed: spec.seed ^ (i as u64) << 20,
+            },
+        )?;
+        Ok(LabeledSnapshot {
+            frame,
+            state: sample.state,
+            ik_fallback,
+        })
+    }
+}
+
 /// Generates `spec.scenes` labeled snapshots; the cell (UR5, mount, cautery, sensor model)
 /// comes from `template`. `progress(done, total)` is called after each image.
 pub fn generate(
@@ -72,11 +180,7 @@ pub fn generate(
     template: &Scene,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<DatasetSummary> {
-    let mount = CameraMount::from_scene(template)?;
-    let base_cam = SyntheticCamera::from_scene(template, None)?;
-    let mut sensor = SensorModel::from_config(&template.camera);
-    sensor.enabled = true;
-    sensor.validate("dataset template scene")?;
+    let generator = SnapshotGenerator::new(spec, template)?;
     for sub in ["images", "depth", "labels", "masks", "meta"] {
         let p = spec.out.join(sub);
         std::fs::create_dir_all(&p).map_err(|e| CameraError::io(&p, e))?;
@@ -93,52 +197,10 @@ pub fn generate(
         ..Coco::default()
     };
     let mut summary = DatasetSummary::default();
-    let home = template.robots.ur5.home_q_rad;
-    let pitch = template.planner.pitch_rad;
     for i in 0..spec.scenes {
-        let mut sample = state::random_sample(spec.seed, i as u64, &template.cautery, pitch)?;
-        let rng = &mut sample.rng;
-        let target = sample.model.world_from_trachea()
-            * Point3::new(
-                rng.random_range(-0.01..0.01),
-                rng.random_range(-0.01..0.01),
-                0.0,
-            );
-        let yaw = std::f64::consts::FRAC_PI_2 + rng.random_range(-0.35..0.35);
-        let down = looking_down(target, rng.random_range(0.38..0.55), yaw)?;
-        let tilt_axis = Vector3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            0.0,
-        );
-        let tilt = nalgebra::Unit::try_new(tilt_axis, 1e-9)
-            .map_or(UnitQuaternion::identity(), |a| {
-                UnitQuaternion::from_axis_angle(&a, rng.random_range(0.0..0.14))
-            });
-        // Tilt about the target point, so it stays in view.
-        let want: Pose = Pose::from_parts(target.coords.into(), tilt)
-            * Pose::from_parts((-target.coords).into(), UnitQuaternion::identity())
-            * down;
-        let world_from_camera = match mount.ik_for_camera(&want, &home) {
-            Ok(q) => mount.world_from_camera(&q),
-            Err(_) => {
-                summary.ik_fallbacks += 1;
-                base_cam.view.world_from_camera
-            }
-        };
-        let view = CameraView {
-            intrinsics: k,
-            world_from_camera,
-        };
-        let frame = render(
-            &sample.world,
-            &view,
-            &sensor,
-            &RenderOptions {
-                threads: spec.threads,
-                seed: spec.seed ^ (i as u64) << 20,
-            },
-        )?;
+        let snap = generator.snapshot(i)?;
+        summary.ik_fallbacks += usize::from(snap.ik_fallback);
+        let (frame, world_from_camera) = (&snap.frame, snap.frame.world_from_camera);
         let id = i as u64 + 1;
         let stem = format!("{id:05}");
         let (w, h) = (k.width_px, k.height_px);
@@ -205,7 +267,7 @@ pub fn generate(
         let meta = ImageMeta {
             intrinsics: k,
             world_from_camera: PoseJson::from_pose(&world_from_camera),
-            state: &sample.state,
+            state: &snap.state,
             valid_points: frame.stats.valid_points,
         };
         write_json(&spec.out.join(format!("meta/{stem}.json")), &meta)?;

@@ -254,13 +254,17 @@ pub fn coco() -> Target {
     }
 }
 
-/// ONNX model-file checks through `check_model_bytes` (what runs before ONNX Runtime).
+/// ONNX model-file checks through `check_model_bytes` and `check_segmenter_bytes` (what runs
+/// before ONNX Runtime).
 pub fn onnx() -> Target {
-    let seeds: Vec<(String, Vec<u8>)> =
-        ["models/carina_seg_cnn.onnx", "models/baseline_color.onnx"]
-            .iter()
-            .filter_map(|f| seed_file(f))
-            .collect();
+    let seeds: Vec<(String, Vec<u8>)> = [
+        "models/carina_seg_cnn.onnx",
+        "models/baseline_color.onnx",
+        "models/carina_prompt_seg.onnx",
+    ]
+    .iter()
+    .filter_map(|f| seed_file(f))
+    .collect();
     Target {
         name: "onnx",
         seeds,
@@ -286,13 +290,26 @@ pub fn onnx() -> Target {
         time_limit: Duration::from_millis(100),
         harness: Box::new(move |b| {
             let file = "fuzz_model.onnx";
-            match carina_perception::onnx::check_model_bytes(Path::new(file), b) {
-                Ok(info) if info.input_size.0 == 0 || info.input_size.1 == 0 => {
-                    Err(format!("accepted a zero input size: {info:?}"))
+            // Either reader may accept; each rejection must name the file and a field.
+            let segmenter = match carina_perception::onnx::check_segmenter_bytes(Path::new(file), b)
+            {
+                Ok(info) if info.crop_size < 2 || info.classes.is_empty() => {
+                    return Err(format!("accepted a degenerate segmenter: {info:?}"));
                 }
-                Ok(_) => Ok(Verdict::Accepted),
-                Err(e) => rejected(e.to_string(), file, &["model `"]),
-            }
+                Ok(_) => Verdict::Accepted,
+                Err(e) => rejected(e.to_string(), file, &["model `"])?,
+            };
+            let model = match carina_perception::onnx::check_model_bytes(Path::new(file), b) {
+                Ok(info) if info.input_size.0 == 0 || info.input_size.1 == 0 => {
+                    return Err(format!("accepted a zero input size: {info:?}"));
+                }
+                Ok(_) => Verdict::Accepted,
+                Err(e) => rejected(e.to_string(), file, &["model `"])?,
+            };
+            Ok(match (segmenter, model) {
+                (Verdict::Rejected(_), v) => v,
+                (accepted, _) => accepted,
+            })
         }),
     }
 }

@@ -9,7 +9,7 @@
 //! | `capture_json` | `carina_core::io::capture::read_capture` | intrinsics JSON `\0` pose JSON |
 //! | `capture_png` | `carina_core::io::capture::read_capture` | the colour PNG of a capture |
 //! | `coco` | `carina_camera::dataset::coco::read_coco` | COCO annotations JSON |
-//! | `onnx` | `carina_perception::onnx::check_model_bytes` | ONNX model file |
+//! | `onnx` | `carina_perception::onnx::check_model_bytes`, `check_segmenter_bytes` | ONNX model file |
 //! | `ur_cell` | `carina_ur::CellConfig::load` | the UR backend's `cell.toml` |
 //!
 //! Each harness returns [`Verdict::Accepted`] (after checking invariants of the result) or

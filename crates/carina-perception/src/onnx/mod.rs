@@ -8,15 +8,22 @@
 //! Before a model file reaches ONNX Runtime, [`model_file::check_model_file`] reads it within
 //! bounds (size, protobuf lengths) and checks its interface and metadata in Rust.
 
+mod crop;
 pub mod model_file;
 mod preprocess;
+mod segmenter;
 
-pub use model_file::{MAX_MODEL_BYTES, ModelFileInfo, check_model_bytes, check_model_file};
+pub use crop::{CROP_CHANNELS, CropRect, CropSpec};
+pub use model_file::{
+    MAX_MODEL_BYTES, ModelFileInfo, SegmenterFileInfo, check_model_bytes, check_model_file,
+    check_segmenter_bytes, check_segmenter_file,
+};
 pub use preprocess::{HeightNorm, features};
+pub use segmenter::OnnxPromptSegmenter;
 
 use crate::classmap::{ClassMap, class_id};
 use crate::{Detector, PerceptionError, Result, Segmenter};
-use carina_core::{DetectionClass, LabeledBox, Mask, RgbdFrame};
+use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
 use ort::session::Session;
 use ort::value::Tensor;
 use std::path::{Path, PathBuf};
@@ -128,6 +135,45 @@ fn environment(ort_dylib: &Path) -> Result<ort::environment::Environment> {
     Ok(env)
 }
 
+/// A session on one intra-op and one inter-op thread (deterministic) for a model file whose
+/// structure has been checked.
+pub(crate) fn open_session(model_path: &Path, ort_dylib: &Path) -> Result<Session> {
+    let model_err = |field: &str, reason: String| PerceptionError::Model {
+        path: model_path.to_path_buf(),
+        field: field.to_string(),
+        reason,
+    };
+    let env = environment(ort_dylib)?;
+    Session::builder(&env)
+        .map_err(|e| model_err("session", e.to_string()))?
+        .with_intra_threads(1)
+        .map_err(|e| model_err("session", e.to_string()))?
+        .with_inter_threads(1)
+        .map_err(|e| model_err("session", e.to_string()))?
+        .commit_from_file(model_path)
+        .map_err(|e| model_err("file", e.to_string()))
+}
+
+/// The frame's intrinsics are valid and its buffers hold one value per pixel.
+pub(crate) fn check_frame(frame: &RgbdFrame) -> Result<()> {
+    frame.intrinsics.validate()?;
+    let n = frame.intrinsics.pixel_count();
+    for (what, len) in [
+        ("RgbdFrame.color", frame.color.len()),
+        ("RgbdFrame.depth_m", frame.depth_m.len()),
+    ] {
+        if len != n {
+            return Err(carina_core::CoreError::SizeMismatch {
+                what,
+                expected: n,
+                actual: len,
+            }
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// The last frame seen, compared bit for bit, and its class map.
 struct Cached {
     color: Vec<[u8; 3]>,
@@ -196,15 +242,7 @@ impl OnnxPerception {
         }
         // The file's structure, interface and metadata are checked before native code sees it.
         model_file::check_model_file(model_path)?;
-        let env = environment(ort_dylib)?;
-        let session = Session::builder(&env)
-            .map_err(|e| model_err("session", e.to_string()))?
-            .with_intra_threads(1)
-            .map_err(|e| model_err("session", e.to_string()))?
-            .with_inter_threads(1)
-            .map_err(|e| model_err("session", e.to_string()))?
-            .commit_from_file(model_path)
-            .map_err(|e| model_err("file", e.to_string()))?;
+        let session = open_session(model_path, ort_dylib)?;
         let (model_w, model_h) = check_interface(&session).map_err(|(f, r)| model_err(f, r))?;
         let meta = session
             .metadata()
@@ -255,21 +293,7 @@ impl OnnxPerception {
     /// Runs the model (or reuses the last frame's result) and returns the class map at frame
     /// resolution.
     pub fn class_map(&self, frame: &RgbdFrame) -> Result<Arc<ClassMap>> {
-        frame.intrinsics.validate()?;
-        let n = frame.intrinsics.pixel_count();
-        for (what, len) in [
-            ("RgbdFrame.color", frame.color.len()),
-            ("RgbdFrame.depth_m", frame.depth_m.len()),
-        ] {
-            if len != n {
-                return Err(carina_core::CoreError::SizeMismatch {
-                    what,
-                    expected: n,
-                    actual: len,
-                }
-                .into());
-            }
-        }
+        check_frame(frame)?;
         let mut inner = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some(c) = inner.last.as_ref().filter(|c| c.matches(frame)) {
             return Ok(c.map.clone());
@@ -363,11 +387,25 @@ impl Detector for OnnxPerception {
             .filter_map(|c| map.detect(c))
             .collect())
     }
+
+    fn gripper_box(&self, frame: &RgbdFrame) -> Result<Option<Box2>> {
+        Ok(self
+            .class_map(frame)?
+            .detect_label(class_id::GRIPPER)
+            .map(|(b, _)| b))
+    }
 }
 
 impl Segmenter for OnnxPerception {
     fn segment(&self, frame: &RgbdFrame, prompt: &LabeledBox) -> Result<Mask> {
         self.class_map(frame)?.segment_in_box(prompt)
+    }
+
+    fn segment_gripper(&self, frame: &RgbdFrame, bbox: &Box2) -> Result<Option<Mask>> {
+        Ok(Some(
+            self.class_map(frame)?
+                .label_in_box(class_id::GRIPPER, bbox)?,
+        ))
     }
 }
 

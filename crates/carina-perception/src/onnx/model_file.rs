@@ -7,7 +7,10 @@
 //! the fixed depth of that schema, and the interface the project needs checked: one input
 //! `input` of shape `[1, 5, H, W]` with fixed `H, W`, an output `probs`, and the metadata
 //! `carina.height_ref_m`, `carina.height_scale_m` (> 0) and `carina.height_clip` (> 0) as finite
-//! numbers. Errors are [`PerceptionError::Model`] naming the file and the field
+//! numbers. A box-prompted segmenter ([`check_segmenter_bytes`]) instead has one input `crop`
+//! `[1, 6, S, S]`, outputs `mask_prob` and `iou`, and `carina.kind = prompt_segmenter`,
+//! `carina.crop_size` (= S), `carina.crop_context`, `carina.min_box_px` and `carina.classes`
+//! beside the height normalisation. Errors are [`PerceptionError::Model`] naming the file and the field
 //! (`graph.input[0].type.tensor_type.shape`, `metadata_props[carina.height_clip]`).
 
 use crate::{PerceptionError, Result};
@@ -31,14 +34,7 @@ pub struct ModelFileInfo {
 
 /// Reads `path` (within [`MAX_MODEL_BYTES`]) and checks it with [`check_model_bytes`].
 pub fn check_model_file(path: &Path) -> Result<ModelFileInfo> {
-    use std::io::Read;
-    let err = |field: &str, reason: String| model_err(path, field, reason);
-    let file = std::fs::File::open(path).map_err(|e| err("file", format!("cannot read: {e}")))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_MODEL_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| err("file", format!("cannot read: {e}")))?;
-    check_model_bytes(path, &bytes)
+    check_model_bytes(path, &read_bounded(path)?)
 }
 
 fn model_err(path: &Path, field: &str, reason: String) -> PerceptionError {
@@ -181,7 +177,7 @@ fn tensor_dims(field: &str, b: &[u8]) -> R<Vec<Option<i64>>> {
 struct Parsed {
     ir_version: Option<u64>,
     inputs: Vec<(String, Vec<Option<i64>>)>,
-    outputs: Vec<String>,
+    outputs: Vec<(String, Vec<Option<i64>>)>,
     metadata: Vec<(String, String)>,
 }
 
@@ -214,7 +210,7 @@ fn parse(b: &[u8]) -> R<Parsed> {
                             if p.outputs.len() >= MAX_ENTRIES {
                                 return Err((field, "too many outputs".into()));
                             }
-                            p.outputs.push(value_info(&field, vi)?.0);
+                            p.outputs.push(value_info(&field, vi)?);
                         }
                         _ => {}
                     }
@@ -248,6 +244,137 @@ fn parse(b: &[u8]) -> R<Parsed> {
 /// Checks the bytes of a model file (`path` is used in errors only); see the module docs.
 pub fn check_model_bytes(path: &Path, bytes: &[u8]) -> Result<ModelFileInfo> {
     let err = |field: &str, reason: String| model_err(path, field, reason);
+    let (p, ir_version) = parse_bounded(path, bytes)?;
+    let dims = single_input(path, &p, "input")?;
+    let input_size = match dims[..] {
+        [Some(1), Some(5), Some(h), Some(w)] if h > 0 && w > 0 => (w as usize, h as usize),
+        _ => {
+            return Err(err(
+                "graph.input[0].type.tensor_type.shape",
+                format!("expected [1, 5, H, W] with fixed H, W > 0, got {dims:?}"),
+            ));
+        }
+    };
+    require_outputs(path, &p, &["probs"])?;
+    Ok(ModelFileInfo {
+        ir_version,
+        input_size,
+        height_norm: height_norm(path, &p)?,
+    })
+}
+
+/// What a box-prompted segmenter's file says about its interface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmenterFileInfo {
+    /// `ir_version`.
+    pub ir_version: u64,
+    /// Side of the square crop input (`crop` `[1, 6, S, S]`), equal to `carina.crop_size`.
+    pub crop_size: usize,
+    /// `carina.crop_context`: crop side over box side.
+    pub crop_context: f64,
+    /// `carina.min_box_px`: least box side used to size the crop.
+    pub min_box_px: f64,
+    /// `carina.classes`: the prompt classes, in output-channel order.
+    pub classes: Vec<String>,
+    /// `carina.height_ref_m`, `carina.height_scale_m`, `carina.height_clip`.
+    pub height_norm: [f64; 3],
+}
+
+/// Reads `path` (within [`MAX_MODEL_BYTES`]) and checks it with [`check_segmenter_bytes`].
+pub fn check_segmenter_file(path: &Path) -> Result<SegmenterFileInfo> {
+    check_segmenter_bytes(path, &read_bounded(path)?)
+}
+
+/// Checks a box-prompted segmenter (`training/segmenter.py`): input `crop` `[1, 6, S, S]`,
+/// outputs `mask_prob` and `iou`, `carina.kind = prompt_segmenter` and its crop metadata.
+pub fn check_segmenter_bytes(path: &Path, bytes: &[u8]) -> Result<SegmenterFileInfo> {
+    let err = |field: &str, reason: String| model_err(path, field, reason);
+    let (p, ir_version) = parse_bounded(path, bytes)?;
+    match metadata(path, &p, "carina.kind")? {
+        "prompt_segmenter" => {}
+        other => {
+            return Err(err(
+                "metadata_props[carina.kind]",
+                format!("expected `prompt_segmenter`, got `{other}`"),
+            ));
+        }
+    }
+    let dims = single_input(path, &p, "crop")?;
+    let crop_size = match dims[..] {
+        [Some(1), Some(6), Some(h), Some(w)] if h > 1 && h == w => w as usize,
+        _ => {
+            return Err(err(
+                "graph.input[0].type.tensor_type.shape",
+                format!("expected [1, 6, S, S] with a fixed S > 1, got {dims:?}"),
+            ));
+        }
+    };
+    require_outputs(path, &p, &["mask_prob", "iou"])?;
+    let declared = number(path, &p, "carina.crop_size")?;
+    if declared != crop_size as f64 {
+        return Err(err(
+            "metadata_props[carina.crop_size]",
+            format!("{declared} disagrees with the input's {crop_size} px"),
+        ));
+    }
+    let crop_context = positive(path, &p, "carina.crop_context")?;
+    let min_box_px = positive(path, &p, "carina.min_box_px")?;
+    let classes: Vec<String> = metadata(path, &p, "carina.classes")?
+        .split(',')
+        .map(|c| c.trim().to_string())
+        .collect();
+    if classes.iter().any(String::is_empty) {
+        return Err(err(
+            "metadata_props[carina.classes]",
+            format!("an empty class name in {classes:?}"),
+        ));
+    }
+    let k = classes.len() as i64;
+    let s = crop_size as i64;
+    for (name, want) in [
+        ("mask_prob", vec![Some(1), Some(k), Some(s), Some(s)]),
+        ("iou", vec![Some(1), Some(k)]),
+    ] {
+        let (i, (_, dims)) = p
+            .outputs
+            .iter()
+            .enumerate()
+            .find(|(_, (o, _))| o == name)
+            .ok_or_else(|| err("graph.output", format!("no output named `{name}`")))?;
+        if *dims != want {
+            return Err(err(
+                &format!("graph.output[{i}].type.tensor_type.shape"),
+                format!(
+                    "`{name}` has shape {dims:?}, expected {want:?} for the {k} classes of carina.classes"
+                ),
+            ));
+        }
+    }
+    Ok(SegmenterFileInfo {
+        ir_version,
+        crop_size,
+        crop_context,
+        min_box_px,
+        classes,
+        height_norm: height_norm(path, &p)?,
+    })
+}
+
+/// The file's bytes, at most [`MAX_MODEL_BYTES`] + 1 of them.
+fn read_bounded(path: &Path) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let err = |reason: String| model_err(path, "file", reason);
+    let file = std::fs::File::open(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_MODEL_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| err(format!("cannot read: {e}")))?;
+    Ok(bytes)
+}
+
+/// Size limits, the protobuf structure and `ir_version`.
+fn parse_bounded(path: &Path, bytes: &[u8]) -> Result<(Parsed, u64)> {
+    let err = |field: &str, reason: String| model_err(path, field, reason);
     if bytes.len() as u64 > MAX_MODEL_BYTES {
         return Err(err(
             "file",
@@ -261,64 +388,88 @@ pub fn check_model_bytes(path: &Path, bytes: &[u8]) -> Result<ModelFileInfo> {
     let ir_version = p
         .ir_version
         .ok_or_else(|| err("ir_version", "missing".into()))?;
-    let [(name, dims)] = &p.inputs[..] else {
-        return Err(err(
+    Ok((p, ir_version))
+}
+
+/// The dims of the graph's one input, which must be called `name`.
+fn single_input<'p>(path: &Path, p: &'p Parsed, name: &str) -> Result<&'p [Option<i64>]> {
+    let [(found, dims)] = &p.inputs[..] else {
+        return Err(model_err(
+            path,
             "graph.input",
             format!("expected one input, got {}", p.inputs.len()),
         ));
     };
-    if name != "input" {
-        return Err(err(
+    if found != name {
+        return Err(model_err(
+            path,
             "graph.input[0].name",
-            format!("expected `input`, got `{name}`"),
+            format!("expected `{name}`, got `{found}`"),
         ));
     }
-    let input_size = match dims[..] {
-        [Some(1), Some(5), Some(h), Some(w)] if h > 0 && w > 0 => (w as usize, h as usize),
-        _ => {
-            return Err(err(
-                "graph.input[0].type.tensor_type.shape",
-                format!("expected [1, 5, H, W] with fixed H, W > 0, got {dims:?}"),
-            ));
-        }
-    };
-    if !p.outputs.iter().any(|o| o == "probs") {
-        return Err(err("graph.output", "no output named `probs`".into()));
+    Ok(dims)
+}
+
+fn require_outputs(path: &Path, p: &Parsed, names: &[&str]) -> Result<()> {
+    match names
+        .iter()
+        .find(|n| !p.outputs.iter().any(|(o, _)| o == *n))
+    {
+        Some(missing) => Err(model_err(
+            path,
+            "graph.output",
+            format!("no output named `{missing}`"),
+        )),
+        None => Ok(()),
     }
-    let number = |key: &str| -> Result<f64> {
-        let field = format!("metadata_props[{key}]");
-        let v = p
-            .metadata
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v)
-            .ok_or_else(|| err(&field, "missing metadata property".into()))?;
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| err(&field, format!("not a finite number: {v:?}")))
-    };
-    let height_norm = [
-        number("carina.height_ref_m")?,
-        number("carina.height_scale_m")?,
-        number("carina.height_clip")?,
-    ];
-    for (key, v) in [
-        ("carina.height_scale_m", height_norm[1]),
-        ("carina.height_clip", height_norm[2]),
-    ] {
-        if v <= 0.0 {
-            return Err(err(
+}
+
+fn metadata<'p>(path: &Path, p: &'p Parsed, key: &str) -> Result<&'p str> {
+    p.metadata
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v.as_str())
+        .ok_or_else(|| {
+            model_err(
+                path,
                 &format!("metadata_props[{key}]"),
-                format!("must be > 0, got {v}"),
-            ));
-        }
+                "missing metadata property".into(),
+            )
+        })
+}
+
+fn number(path: &Path, p: &Parsed, key: &str) -> Result<f64> {
+    let v = metadata(path, p, key)?;
+    v.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| {
+            model_err(
+                path,
+                &format!("metadata_props[{key}]"),
+                format!("not a finite number: {v:?}"),
+            )
+        })
+}
+
+fn positive(path: &Path, p: &Parsed, key: &str) -> Result<f64> {
+    let v = number(path, p, key)?;
+    if v <= 0.0 {
+        return Err(model_err(
+            path,
+            &format!("metadata_props[{key}]"),
+            format!("must be > 0, got {v}"),
+        ));
     }
-    Ok(ModelFileInfo {
-        ir_version,
-        input_size,
-        height_norm,
-    })
+    Ok(v)
+}
+
+fn height_norm(path: &Path, p: &Parsed) -> Result<[f64; 3]> {
+    Ok([
+        number(path, p, "carina.height_ref_m")?,
+        positive(path, p, "carina.height_scale_m")?,
+        positive(path, p, "carina.height_clip")?,
+    ])
 }
 
 #[cfg(test)]

@@ -28,24 +28,24 @@ fn ranges(src: usize, dst: usize) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// World-frame height (m) of pixel `i`'s depth point, `None` where it has no valid depth.
+pub(crate) fn world_z(frame: &RgbdFrame, i: usize) -> Option<f64> {
+    let d = frame.depth_m[i];
+    (d.is_finite() && d > 0.0).then(|| {
+        let w = frame.intrinsics.width_px as usize;
+        let pixel = Point2::new((i % w) as f64, (i / w) as f64);
+        let p = frame.intrinsics.unproject(&pixel, f64::from(d));
+        (frame.world_from_camera * p).z
+    })
+}
+
 /// The 5-channel NCHW input (`[5][model_h][model_w]`, batch of 1) for one frame whose buffers
 /// have already been checked against its intrinsics.
 pub fn features(frame: &RgbdFrame, model_w: usize, model_h: usize, norm: HeightNorm) -> Vec<f32> {
     let w = frame.intrinsics.width_px as usize;
     let h = frame.intrinsics.height_px as usize;
-    let z_world: Vec<f64> = frame
-        .depth_m
-        .iter()
-        .enumerate()
-        .map(|(i, &d)| {
-            if d.is_finite() && d > 0.0 {
-                let pixel = Point2::new((i % w) as f64, (i / w) as f64);
-                let p = frame.intrinsics.unproject(&pixel, f64::from(d));
-                (frame.world_from_camera * p).z
-            } else {
-                f64::NAN
-            }
-        })
+    let z_world: Vec<f64> = (0..frame.depth_m.len())
+        .map(|i| world_z(frame, i).unwrap_or(f64::NAN))
         .collect();
     let plane = model_w * model_h;
     let mut out = vec![0.0f32; 5 * plane];

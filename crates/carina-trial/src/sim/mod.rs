@@ -211,14 +211,13 @@ fn run_scene_inner(
     };
     let model = match &opts.perception {
         PerceptionChoice::Truth => None,
-        PerceptionChoice::Model => Some(crate::load_perception(None)?),
-        PerceptionChoice::ModelFile(m) => Some(crate::load_perception(Some(m))?),
+        PerceptionChoice::Model => Some(crate::load_perception(None, &opts.segmenter)?),
+        PerceptionChoice::ModelFile(m) => Some(crate::load_perception(Some(m), &opts.segmenter)?),
     };
-    let model_name = model
-        .as_ref()
-        .map_or(TRUTH_PERCEPTION.to_string(), |(_, p)| {
-            p.display().to_string()
-        });
+    let model_name = model.as_ref().map_or(
+        TRUTH_PERCEPTION.to_string(),
+        crate::LoadedPerception::describe,
+    );
     say(format!(
         "[1/3] building the simulated cell for {} (perception: {model_name}) ...",
         scene.name,
@@ -358,9 +357,9 @@ fn run_scene_inner(
     ));
     let truth_perception = TruthPerception::new(&camera);
     let perception = match &model {
-        Some((m, _)) => Perception {
-            detector: m,
-            segmenter: m,
+        Some(m) => Perception {
+            detector: &m.detector,
+            segmenter: m.segmenter(),
         },
         None => Perception {
             detector: &truth_perception,

@@ -132,6 +132,8 @@ pub struct StudySpec {
     pub cuts: Option<u32>,
     /// The perception every trial runs on.
     pub perception: PerceptionChoice,
+    /// The segmenter its boxes prompt.
+    pub segmenter: crate::SegmenterChoice,
     /// Show progress on stderr.
     pub progress: bool,
     /// Calibration and tool errors drawn into each random model.

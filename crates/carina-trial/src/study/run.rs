@@ -81,7 +81,7 @@ pub fn run(spec: &StudySpec) -> Result<StudyReport> {
             PerceptionChoice::ModelFile(m) => Some(m.as_path()),
             _ => None,
         };
-        crate::load_perception(file)?;
+        crate::load_perception(file, &spec.segmenter)?;
     }
     let plan = Plan {
         source: spec.source.clone(),
@@ -92,6 +92,7 @@ pub fn run(spec: &StudySpec) -> Result<StudyReport> {
                 Source::Random { .. } => None,
             },
             perception: spec.perception.clone(),
+            segmenter: spec.segmenter.clone(),
             quiet: true,
             ..TrialOptions::default()
         },

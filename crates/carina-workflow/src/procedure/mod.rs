@@ -14,7 +14,9 @@ use carina_hal::{
     Arm, Cautery, Clock, CutReview, Decision, Gripper, HalError, Interrupt, RgbdCamera,
     SegmentationReview, Supervisor, safety,
 };
-use carina_perception::{Detector, Segmentation, Segmenter, perception_flags, segment_frame};
+use carina_perception::{
+    Detector, Segmentation, Segmenter, perception_flags, segment_frame, segmentation_flags,
+};
 use carina_planner::{CellModel, CutTool, PlannedPath};
 use nalgebra::Point3;
 use std::time::Instant;
@@ -327,7 +329,36 @@ impl Run<'_, '_> {
         );
         rec.detections = detections.clone();
         self.observer.detected(cycle, &detections);
-        let flags = perception_flags(&frame, &detections, self.carry.last_tumor_box_area_px2);
+        let mut flags = perception_flags(&frame, &detections, self.carry.last_tumor_box_area_px2);
+        // The detector's own boxes are segmented before the review, as the paper's supervisor
+        // saw the masks: the masks' own flags (the segmenter's quality score, gripper pixels in
+        // the trachea mask) reach the review, and an approval uses this segmentation.
+        // A box the segmenter cannot use is the supervisor's to replace: its error is raised
+        // only if these boxes are approved.
+        let detected_seg = if has(&detections, DetectionClass::Tumor)
+            && has(&detections, DetectionClass::Trachea)
+        {
+            let seg = segment_frame(self.perception.segmenter, &frame, &detections);
+            if let Ok(seg) = &seg {
+                let gripper = match self
+                    .perception
+                    .detector
+                    .gripper_box(&frame)
+                    .in_stage(Stage::Detection)?
+                {
+                    Some(b) => self
+                        .perception
+                        .segmenter
+                        .segment_gripper(&frame, &b)
+                        .in_stage(Stage::Segmentation)?,
+                    None => None,
+                };
+                flags.extend(segmentation_flags(seg, gripper.as_ref()));
+            }
+            Some(seg)
+        } else {
+            None
+        };
         rec.perception_flags = flags.clone();
 
         self.enter(rec, Stage::SegmentationReview)?;
@@ -338,9 +369,11 @@ impl Run<'_, '_> {
             score_threshold: self.cfg.supervisor.detection_score_threshold,
             flags: &flags,
         };
+        let mut approved_seg = None;
         let boxes = match self.dev.supervisor.review_segmentation(&review) {
             Decision::Approve => {
                 rec.boxes_from_supervisor = false;
+                approved_seg = detected_seg;
                 detections
             }
             Decision::ReplaceBoxes(b) => {
@@ -363,7 +396,8 @@ impl Run<'_, '_> {
         }
 
         self.enter(rec, Stage::Segmentation)?;
-        let seg = segment_frame(self.perception.segmenter, &frame, &boxes)
+        let seg = approved_seg
+            .unwrap_or_else(|| segment_frame(self.perception.segmenter, &frame, &boxes))
             .in_stage(Stage::Segmentation)?;
         self.carry.last_tumor_box_area_px2 = boxes
             .iter()
