@@ -38,9 +38,9 @@ fn two_cycles_of_the_workflow_resect_safely_and_deterministically() {
     let iou = &a["detection_iou"];
     let tr = iou["trachea_mask_iou_mean"].as_f64().unwrap();
     let tu = iou["tumor_mask_iou_mean"].as_f64().unwrap();
-    // The second snapshot shows the severed tumor peeled back over the cut, a view the small
-    // CNN was not trained on (issue #15): its tumor mask is the weaker one.
-    assert!(tr > 0.6 && tu > 0.4, "segmentation IoU {iou}");
+    // The box-prompted segmenter measured 0.92 / 0.89 here (the class-map stand-in 0.74 /
+    // 0.45 on the whole trial); the floors leave room for other machines' float sums.
+    assert!(tr > 0.85 && tu > 0.8, "segmentation IoU {iou}");
     // The fit and the self-supervision check ran on perceived clouds.
     let fit = w["surface_fit_rmse_mm"].as_array().unwrap();
     assert_eq!(fit.len(), 2);

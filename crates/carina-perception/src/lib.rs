@@ -153,5 +153,18 @@ pub fn segment_frame(
     })
 }
 
+/// Rebuilds the trachea cloud without the pixels of `exclude` (the gripper's, say), which
+/// never belong to the wall; the masks are left as the segmenter returned them.
+pub fn exclude_from_trachea_cloud(
+    frame: &RgbdFrame,
+    seg: &mut Segmentation,
+    exclude: &Mask,
+) -> Result<()> {
+    geometry::check_mask_size(frame, exclude, "excluded mask")?;
+    let wall = mask_minus(&mask_minus(&seg.trachea_mask, &seg.tumor_mask)?, exclude)?;
+    seg.trachea_cloud_in_world = masked_cloud(frame, &wall)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests;

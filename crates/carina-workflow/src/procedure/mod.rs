@@ -15,7 +15,8 @@ use carina_hal::{
     SegmentationReview, Supervisor, safety,
 };
 use carina_perception::{
-    Detector, Segmentation, Segmenter, perception_flags, segment_frame, segmentation_flags,
+    Detector, Segmentation, Segmenter, exclude_from_trachea_cloud, perception_flags, segment_frame,
+    segmentation_flags,
 };
 use carina_planner::{CellModel, CutTool, PlannedPath};
 use nalgebra::Point3;
@@ -333,6 +334,21 @@ impl Run<'_, '_> {
         // The detector's own boxes are segmented before the review, as the paper's supervisor
         // saw the masks: the masks' own flags (the segmenter's quality score, gripper pixels in
         // the trachea mask) reach the review, and an approval uses this segmentation.
+        // The jaws' pixels: flagged where the trachea mask holds them, and kept out of the wall's
+        // cloud whatever the segmentation.
+        let gripper = match self
+            .perception
+            .detector
+            .gripper_box(&frame)
+            .in_stage(Stage::Detection)?
+        {
+            Some(b) => self
+                .perception
+                .segmenter
+                .segment_gripper(&frame, &b)
+                .in_stage(Stage::Segmentation)?,
+            None => None,
+        };
         // A box the segmenter cannot use is the supervisor's to replace: its error is raised
         // only if these boxes are approved.
         let detected_seg = if has(&detections, DetectionClass::Tumor)
@@ -340,19 +356,6 @@ impl Run<'_, '_> {
         {
             let seg = segment_frame(self.perception.segmenter, &frame, &detections);
             if let Ok(seg) = &seg {
-                let gripper = match self
-                    .perception
-                    .detector
-                    .gripper_box(&frame)
-                    .in_stage(Stage::Detection)?
-                {
-                    Some(b) => self
-                        .perception
-                        .segmenter
-                        .segment_gripper(&frame, &b)
-                        .in_stage(Stage::Segmentation)?,
-                    None => None,
-                };
                 flags.extend(segmentation_flags(seg, gripper.as_ref()));
             }
             Some(seg)
@@ -396,9 +399,12 @@ impl Run<'_, '_> {
         }
 
         self.enter(rec, Stage::Segmentation)?;
-        let seg = approved_seg
+        let mut seg = approved_seg
             .unwrap_or_else(|| segment_frame(self.perception.segmenter, &frame, &boxes))
             .in_stage(Stage::Segmentation)?;
+        if let Some(g) = &gripper {
+            exclude_from_trachea_cloud(&frame, &mut seg, g).in_stage(Stage::Segmentation)?;
+        }
         self.carry.last_tumor_box_area_px2 = boxes
             .iter()
             .find(|b| b.class == DetectionClass::Tumor)
