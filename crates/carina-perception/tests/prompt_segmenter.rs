@@ -4,12 +4,12 @@
 //! files are errors naming the file. Fails (does not skip) when ONNX Runtime is missing.
 
 use anyhow::{Context, Result};
-use carina_core::{Box2, DetectionClass, LabeledBox, Mask};
+use carina_core::{Box2, DetectionClass, LabeledBox};
 use carina_perception::onnx::{OnnxPromptSegmenter, find_onnxruntime};
 use carina_perception::{PROMPT_SEGMENTER_MODEL, mask_box, mask_iou};
 mod common;
 
-use common::{Sample, load};
+use common::{Sample, class_mask, load};
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -22,15 +22,6 @@ fn segmenter() -> Result<OnnxPromptSegmenter> {
     Ok(OnnxPromptSegmenter::load(
         &root.join(PROMPT_SEGMENTER_MODEL),
         &ort,
-    )?)
-}
-
-fn class_mask(s: &Sample, id: u8) -> Result<Mask> {
-    let k = &s.frame.intrinsics;
-    Ok(Mask::from_data(
-        k.width_px,
-        k.height_px,
-        s.label.iter().map(|l| *l == id).collect(),
     )?)
 }
 

@@ -10,7 +10,7 @@ use carina_perception::{
 };
 mod common;
 
-use common::{Sample, load, upsample2};
+use common::{Sample, class_mask, load, upsample2};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -23,15 +23,6 @@ const MIN_BOX_IOU: f64 = 0.35;
 
 fn root() -> PathBuf {
     carina_core::fixtures::workspace_root()
-}
-
-fn class_mask(s: &Sample, id: u8) -> Result<Mask> {
-    let k = &s.frame.intrinsics;
-    Ok(Mask::from_data(
-        k.width_px,
-        k.height_px,
-        s.label.iter().map(|l| *l == id).collect(),
-    )?)
 }
 
 #[derive(Default)]

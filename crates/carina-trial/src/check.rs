@@ -180,6 +180,11 @@ pub fn check_scene(path: &Path, model: Option<&Path>) -> Result<String, Vec<Stri
     if let Err(e) = check_model_file(&model) {
         problems.push(at("<perception model, --model>", e.to_string()));
     }
+    // The default segmenter a trial loads.
+    let segmenter = crate::shipped(carina_perception::PROMPT_SEGMENTER_MODEL);
+    if let Err(e) = carina_perception::onnx::check_segmenter_file(&segmenter) {
+        problems.push(at("<box-prompted segmenter>", e.to_string()));
+    }
 
     if problems.is_empty() {
         let mut out = format!("{}  ({})", scene.summary(), path.display());

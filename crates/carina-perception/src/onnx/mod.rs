@@ -135,6 +135,19 @@ fn environment(ort_dylib: &Path) -> Result<ort::environment::Environment> {
     Ok(env)
 }
 
+/// An error naming the command that regenerates a missing model file.
+pub(crate) fn require_file(model_path: &Path, regenerate: &str) -> Result<()> {
+    if model_path.is_file() {
+        Ok(())
+    } else {
+        Err(model_file::model_err(
+            model_path,
+            "file",
+            format!("no such file (regenerate with `{regenerate}`)"),
+        ))
+    }
+}
+
 /// A session on one intra-op and one inter-op thread (deterministic) for a model file whose
 /// structure has been checked.
 pub(crate) fn open_session(model_path: &Path, ort_dylib: &Path) -> Result<Session> {
@@ -229,17 +242,9 @@ impl OnnxPerception {
     /// Loads `model_path` with the ONNX Runtime library `ort_dylib` (see [`find_onnxruntime`])
     /// and checks its interface and metadata.
     pub fn load(model_path: &Path, ort_dylib: &Path) -> Result<Self> {
-        let model_err = |field: &str, reason: String| PerceptionError::Model {
-            path: model_path.to_path_buf(),
-            field: field.to_string(),
-            reason,
-        };
-        if !model_path.is_file() {
-            return Err(model_err(
-                "file",
-                "no such file (regenerate with `make models`)".into(),
-            ));
-        }
+        let model_err =
+            |field: &str, reason: String| model_file::model_err(model_path, field, reason);
+        require_file(model_path, "make models")?;
         // The file's structure, interface and metadata are checked before native code sees it.
         model_file::check_model_file(model_path)?;
         let session = open_session(model_path, ort_dylib)?;

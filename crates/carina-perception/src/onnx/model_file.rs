@@ -37,7 +37,7 @@ pub fn check_model_file(path: &Path) -> Result<ModelFileInfo> {
     check_model_bytes(path, &read_bounded(path)?)
 }
 
-fn model_err(path: &Path, field: &str, reason: String) -> PerceptionError {
+pub(crate) fn model_err(path: &Path, field: &str, reason: String) -> PerceptionError {
     PerceptionError::Model {
         path: path.to_path_buf(),
         field: field.to_string(),

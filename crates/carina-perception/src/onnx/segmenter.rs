@@ -4,7 +4,7 @@
 
 use super::crop::{CROP_CHANNELS, CropSpec};
 use super::preprocess::HeightNorm;
-use super::{check_frame, model_file, open_session};
+use super::{check_frame, model_file, open_session, require_file};
 use crate::{PerceptionError, Result, Segmenter};
 use carina_core::{Box2, DetectionClass, LabeledBox, Mask, RgbdFrame};
 use ort::session::Session;
@@ -37,17 +37,9 @@ impl OnnxPromptSegmenter {
     /// Loads a segmenter file (checked by [`model_file::check_segmenter_file`] first) with the
     /// ONNX Runtime library `ort_dylib`.
     pub fn load(model_path: &Path, ort_dylib: &Path) -> Result<Self> {
-        let model_err = |field: &str, reason: String| PerceptionError::Model {
-            path: model_path.to_path_buf(),
-            field: field.to_string(),
-            reason,
-        };
-        if !model_path.is_file() {
-            return Err(model_err(
-                "file",
-                "no such file (regenerate with `make models`)".into(),
-            ));
-        }
+        let model_err =
+            |field: &str, reason: String| model_file::model_err(model_path, field, reason);
+        require_file(model_path, "make segmenter")?;
         let info = model_file::check_segmenter_file(model_path)?;
         let channel = |name: &str| {
             info.classes.iter().position(|c| c == name).ok_or_else(|| {

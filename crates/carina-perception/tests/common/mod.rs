@@ -59,6 +59,16 @@ pub fn load(dir: &Path) -> Result<Vec<Sample>> {
         .collect()
 }
 
+/// The frame's pixels carrying label `id`.
+pub fn class_mask(s: &Sample, id: u8) -> Result<carina_core::Mask> {
+    let k = &s.frame.intrinsics;
+    Ok(carina_core::Mask::from_data(
+        k.width_px,
+        k.height_px,
+        s.label.iter().map(|l| *l == id).collect(),
+    )?)
+}
+
 /// The same frame at twice the resolution (each pixel repeated 2 x 2, intrinsics scaled).
 pub fn upsample2(f: &RgbdFrame) -> Result<RgbdFrame> {
     let k = f.intrinsics;
