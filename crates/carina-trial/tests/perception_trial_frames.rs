@@ -2,13 +2,16 @@
 //! 0.45–0.70 m above the target (the held-out seed 33; the segmenter trained on seed 31 and was
 //! validated on 32), mid-procedure states with char, flaps, gripper and tool. The shipped
 //! detector's boxes prompt both segmenters; the box-prompted one must do better than the
-//! class-map stand-in on the same boxes, and reach the figures below with tight boxes.
+//! class-map stand-in on the same boxes, and reach the figures below with tight boxes. The
+//! nearest-colour baseline model, through the class-map pipeline, is scored beside them.
 //! Run with `--nocapture` for the table (by cut count).
 
 use carina_camera::dataset::{DatasetSpec, SnapshotGenerator, TRIAL_DISTANCE_M};
 use carina_core::PerceptionFlag;
 use carina_core::scene::{CameraResolution, Scene};
 use carina_core::{DetectionClass, LabeledBox, Mask, RgbdFrame};
+use carina_perception::BASELINE_MODEL;
+use carina_perception::onnx::{OnnxPerception, find_onnxruntime};
 use carina_perception::{
     Detector, Segmenter, box_iou, mask_box, mask_iou, segment_frame, segmentation_flags,
 };
@@ -44,6 +47,10 @@ struct Row {
     class_map: [Vec<f64>; 2],
     prompt: [Vec<f64>; 2],
     prompt_tight: [Vec<f64>; 2],
+    /// The nearest-colour baseline model through the same class-map pipeline: its own boxes'
+    /// IoU and its masks'.
+    colour_box: [Vec<f64>; 2],
+    colour_mask: [Vec<f64>; 2],
 }
 
 #[test]
@@ -62,6 +69,12 @@ fn the_prompted_segmenter_beats_the_class_map_on_trial_like_frames() {
     let detector = &prompted.detector;
     let prompt = prompted.segmenter();
     let class_map: &dyn Segmenter = detector;
+    let root = carina_core::fixtures::workspace_root();
+    let colour = OnnxPerception::load(
+        &root.join(BASELINE_MODEL),
+        &find_onnxruntime(&root).unwrap(),
+    )
+    .unwrap();
     let mut by_cuts: std::collections::BTreeMap<u32, Row> = Default::default();
     let mut gripper_flag = GripperFlag::default();
     for i in 0..FRAMES {
@@ -76,6 +89,7 @@ fn the_prompted_segmenter_beats_the_class_map_on_trial_like_frames() {
         )
         .unwrap();
         let boxes = detector.detect(&frame).unwrap();
+        let colour_boxes = colour.detect(&frame).unwrap();
         let jaws_in_view = f.label.iter().filter(|l| **l == 4).count() >= 50;
         if let (true, Some(b), Ok(seg)) = (
             jaws_in_view,
@@ -117,6 +131,16 @@ fn the_prompted_segmenter_beats_the_class_map_on_trial_like_frames() {
                 score: 1.0,
             };
             row.prompt_tight[c].push(iou(&prompt.segment(&frame, &tight).unwrap()));
+            match colour_boxes.iter().find(|b| b.class == class) {
+                Some(b) => {
+                    row.colour_box[c].push(box_iou(&b.bbox, &true_box));
+                    row.colour_mask[c].push(iou(&colour.segment(&frame, b).unwrap()));
+                }
+                None => {
+                    row.colour_box[c].push(0.0);
+                    row.colour_mask[c].push(0.0);
+                }
+            }
             match boxes.iter().find(|b| b.class == class) {
                 Some(b) => {
                     row.detector_box[c].push(box_iou(&b.bbox, &true_box));
@@ -138,7 +162,7 @@ fn the_prompted_segmenter_beats_the_class_map_on_trial_like_frames() {
     );
     for (cuts, r) in &by_cuts {
         println!(
-            "{cuts:>4} {:>6} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3}",
+            "{cuts:>4} {:>6} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3}",
             r.detector_box[0].len(),
             mean(&r.detector_box[0]),
             mean(&r.detector_box[1]),
@@ -148,26 +172,27 @@ fn the_prompted_segmenter_beats_the_class_map_on_trial_like_frames() {
             mean(&r.prompt[1]),
             mean(&r.prompt_tight[0]),
             mean(&r.prompt_tight[1]),
+            mean(&r.colour_box[0]),
+            mean(&r.colour_box[1]),
+            mean(&r.colour_mask[0]),
+            mean(&r.colour_mask[1]),
         );
         for c in 0..2 {
             all.detector_box[c].extend(&r.detector_box[c]);
             all.class_map[c].extend(&r.class_map[c]);
             all.prompt[c].extend(&r.prompt[c]);
             all.prompt_tight[c].extend(&r.prompt_tight[c]);
+            all.colour_box[c].extend(&r.colour_box[c]);
+            all.colour_mask[c].extend(&r.colour_mask[c]);
         }
     }
     let m = |v: &[Vec<f64>; 2]| [mean(&v[0]), mean(&v[1])];
     let (cm, pr, tight) = (m(&all.class_map), m(&all.prompt), m(&all.prompt_tight));
+    let (cb, cw) = (m(&all.colour_box), m(&all.colour_mask));
+    let d = m(&all.detector_box);
     println!(
-        " all {FRAMES:>6} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3}",
-        m(&all.detector_box)[0],
-        m(&all.detector_box)[1],
-        cm[0],
-        cm[1],
-        pr[0],
-        pr[1],
-        tight[0],
-        tight[1]
+        " all {FRAMES:>6} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3}",
+        d[0], d[1], cm[0], cm[1], pr[0], pr[1], tight[0], tight[1], cb[0], cb[1], cw[0], cw[1]
     );
     for c in 0..2 {
         assert!(
