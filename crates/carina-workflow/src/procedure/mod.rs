@@ -331,9 +331,6 @@ impl Run<'_, '_> {
         rec.detections = detections.clone();
         self.observer.detected(cycle, &detections);
         let mut flags = perception_flags(&frame, &detections, self.carry.last_tumor_box_area_px2);
-        // The detector's own boxes are segmented before the review, as the paper's supervisor
-        // saw the masks: the masks' own flags (the segmenter's quality score, gripper pixels in
-        // the trachea mask) reach the review, and an approval uses this segmentation.
         // The jaws' pixels: flagged where the trachea mask holds them, and kept out of the wall's
         // cloud whatever the segmentation.
         let gripper = match self
@@ -349,8 +346,11 @@ impl Run<'_, '_> {
                 .in_stage(Stage::Segmentation)?,
             None => None,
         };
-        // A box the segmenter cannot use is the supervisor's to replace: its error is raised
-        // only if these boxes are approved.
+        // The detector's own boxes are segmented before the review, as the paper's supervisor
+        // saw the masks: the masks' own flags (the segmenter's quality score, gripper pixels in
+        // the trachea mask) reach the review, and an approval uses this segmentation. A box the
+        // segmenter cannot use is the supervisor's to replace: its error is raised only if these
+        // boxes are approved.
         let detected_seg = if has(&detections, DetectionClass::Tumor)
             && has(&detections, DetectionClass::Trachea)
         {
