@@ -89,7 +89,7 @@ class FramePrefix:
         out = np.zeros((N_CHANNELS, size, size), dtype=np.float64)
         inside = count > 0
         for c in range(3):
-            out[c] = np.where(inside, sums[c] / np.maximum(count, 1.0) / 255.0, 0.0)
+            out[c] = np.where(inside, sums[c] / (np.maximum(count, 1.0) * 255.0), 0.0)
         vcount, zsum = sums[3], sums[4]
         valid = vcount > 0.5
         mean = np.where(valid, zsum / np.maximum(vcount, 1.0), HEIGHT_REF_M)

@@ -5,7 +5,7 @@
 //! The paper's pipeline is Faster R-CNN (boxes + scores) prompting SAM (masks). Here:
 //! - **detector** ([`onnx::OnnxPerception`]): one small per-pixel CNN (`training/train.py`)
 //!   whose class-probability map gives the boxes and scores ([`ClassMap::detect`]) and the
-//!   gripper pixels ([`Detector::gripper_mask`]). It is not a two-stage detector yet;
+//!   gripper's box ([`Detector::gripper_box`]). It is not a two-stage detector yet;
 //! - **segmenter** ([`onnx::OnnxPromptSegmenter`]): genuinely box-prompted. The crop around
 //!   the prompt box, at the frame's own resolution, and the box go in; the object's mask over
 //!   the crop and a predicted IoU (its quality score) come out (`training/segmenter.py`,
@@ -136,34 +136,36 @@ pub fn segment_frame(
     frame: &RgbdFrame,
     boxes: &[LabeledBox],
 ) -> Result<Segmentation> {
+    segment_frame_excluding(segmenter, frame, boxes, None)
+}
+
+/// [`segment_frame`], with the pixels of `exclude` (the gripper's, say, which never belong to
+/// the wall) also kept out of the trachea cloud; the masks are as the segmenter returned them.
+pub fn segment_frame_excluding(
+    segmenter: &dyn Segmenter,
+    frame: &RgbdFrame,
+    boxes: &[LabeledBox],
+    exclude: Option<&Mask>,
+) -> Result<Segmentation> {
     let trachea_box = required_box(boxes, DetectionClass::Trachea)?;
     let tumor_box = required_box(boxes, DetectionClass::Tumor)?;
     let (trachea_mask, trachea_quality) = segmenter.segment_with_quality(frame, trachea_box)?;
     let (tumor_mask, tumor_quality) = segmenter.segment_with_quality(frame, tumor_box)?;
     geometry::check_mask_size(frame, &trachea_mask, "segmenter trachea mask")?;
     geometry::check_mask_size(frame, &tumor_mask, "segmenter tumor mask")?;
-    let trachea_only = mask_minus(&trachea_mask, &tumor_mask)?;
+    let mut wall = mask_minus(&trachea_mask, &tumor_mask)?;
+    if let Some(exclude) = exclude {
+        geometry::check_mask_size(frame, exclude, "excluded mask")?;
+        wall = mask_minus(&wall, exclude)?;
+    }
     Ok(Segmentation {
-        trachea_cloud_in_world: masked_cloud(frame, &trachea_only)?,
+        trachea_cloud_in_world: masked_cloud(frame, &wall)?,
         tumor_cloud_in_world: masked_cloud(frame, &tumor_mask)?,
         trachea_mask,
         tumor_mask,
         trachea_quality,
         tumor_quality,
     })
-}
-
-/// Rebuilds the trachea cloud without the pixels of `exclude` (the gripper's, say), which
-/// never belong to the wall; the masks are left as the segmenter returned them.
-pub fn exclude_from_trachea_cloud(
-    frame: &RgbdFrame,
-    seg: &mut Segmentation,
-    exclude: &Mask,
-) -> Result<()> {
-    geometry::check_mask_size(frame, exclude, "excluded mask")?;
-    let wall = mask_minus(&mask_minus(&seg.trachea_mask, &seg.tumor_mask)?, exclude)?;
-    seg.trachea_cloud_in_world = masked_cloud(frame, &wall)?;
-    Ok(())
 }
 
 #[cfg(test)]

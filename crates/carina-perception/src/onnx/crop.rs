@@ -14,7 +14,7 @@
 //!   bilinearly interpolated at `g = (u + 0.5 - x0)·S/cw - 0.5` (clamped to the edge pixels)
 //!   and is in the mask when it is > 0.5.
 
-use super::preprocess::{HeightNorm, world_z};
+use super::preprocess::{HeightNorm, area_channels, put_channels, world_z};
 use carina_core::{Box2, Mask, RgbdFrame};
 
 /// Input channels of the crop: r, g, b, height, valid, box.
@@ -76,6 +76,7 @@ impl CropSpec {
         let rows = ranges(r.y0, r.y1 - r.y0, s, h);
         let plane = s * s;
         let mut out = vec![0.0f32; CROP_CHANNELS * plane];
+        let z = |i| world_z(frame, i);
         let centre = |lo: i64, n: i64, i: usize| lo as f64 + (i as f64 + 0.5) * n as f64 / s as f64;
         for (cy, &(y0, y1)) in rows.iter().enumerate() {
             let gy = centre(r.y0, r.y1 - r.y0, cy);
@@ -86,32 +87,8 @@ impl CropSpec {
                 if in_y && gx >= b.min_x_px && gx < b.max_x_px {
                     out[5 * plane + o] = 1.0;
                 }
-                let (mut rgb, mut n) = ([0.0f64; 3], 0usize);
-                let (mut zsum, mut zn) = (0.0f64, 0usize);
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        let i = y * w as usize + x;
-                        for (acc, c) in rgb.iter_mut().zip(frame.color[i]) {
-                            *acc += f64::from(c);
-                        }
-                        n += 1;
-                        if let Some(z) = world_z(frame, i) {
-                            zsum += z;
-                            zn += 1;
-                        }
-                    }
-                }
-                if n > 0 {
-                    for (c, acc) in rgb.iter().enumerate() {
-                        out[c * plane + o] = (acc / n as f64 / 255.0) as f32;
-                    }
-                }
-                if zn > 0 {
-                    let z = zsum / zn as f64;
-                    let norm = &self.norm;
-                    out[3 * plane + o] =
-                        ((z - norm.ref_m) / norm.scale_m).clamp(-norm.clip, norm.clip) as f32;
-                    out[4 * plane + o] = 1.0;
+                if let Some(ch) = area_channels(frame, y0..y1, x0..x1, z, self.norm) {
+                    put_channels(&mut out, plane, o, &ch);
                 }
             }
         }

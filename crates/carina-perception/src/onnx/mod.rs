@@ -151,11 +151,7 @@ pub(crate) fn require_file(model_path: &Path, regenerate: &str) -> Result<()> {
 /// A session on one intra-op and one inter-op thread (deterministic) for a model file whose
 /// structure has been checked.
 pub(crate) fn open_session(model_path: &Path, ort_dylib: &Path) -> Result<Session> {
-    let model_err = |field: &str, reason: String| PerceptionError::Model {
-        path: model_path.to_path_buf(),
-        field: field.to_string(),
-        reason,
-    };
+    let model_err = |field: &str, reason: String| model_file::model_err(model_path, field, reason);
     let env = environment(ort_dylib)?;
     Session::builder(&env)
         .map_err(|e| model_err("session", e.to_string()))?

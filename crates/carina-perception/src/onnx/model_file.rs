@@ -255,7 +255,7 @@ pub fn check_model_bytes(path: &Path, bytes: &[u8]) -> Result<ModelFileInfo> {
             ));
         }
     };
-    require_outputs(path, &p, &["probs"])?;
+    require_output(path, &p, "probs")?;
     Ok(ModelFileInfo {
         ir_version,
         input_size,
@@ -309,7 +309,6 @@ pub fn check_segmenter_bytes(path: &Path, bytes: &[u8]) -> Result<SegmenterFileI
             ));
         }
     };
-    require_outputs(path, &p, &["mask_prob", "iou"])?;
     let declared = number(path, &p, "carina.crop_size")?;
     if declared != crop_size as f64 {
         return Err(err(
@@ -410,17 +409,15 @@ fn single_input<'p>(path: &Path, p: &'p Parsed, name: &str) -> Result<&'p [Optio
     Ok(dims)
 }
 
-fn require_outputs(path: &Path, p: &Parsed, names: &[&str]) -> Result<()> {
-    match names
-        .iter()
-        .find(|n| !p.outputs.iter().any(|(o, _)| o == *n))
-    {
-        Some(missing) => Err(model_err(
+fn require_output(path: &Path, p: &Parsed, name: &str) -> Result<()> {
+    if p.outputs.iter().any(|(o, _)| o == name) {
+        Ok(())
+    } else {
+        Err(model_err(
             path,
             "graph.output",
-            format!("no output named `{missing}`"),
-        )),
-        None => Ok(()),
+            format!("no output named `{name}`"),
+        ))
     }
 }
 

@@ -39,6 +39,54 @@ pub(crate) fn world_z(frame: &RgbdFrame, i: usize) -> Option<f64> {
     })
 }
 
+/// The `r, g, b, height, valid` channels of one model pixel covering frame rows `ys` and columns
+/// `xs` (see the module docs); `z(i)` is pixel `i`'s world height. `None` when the range holds
+/// no frame pixel.
+pub(crate) fn area_channels(
+    frame: &RgbdFrame,
+    ys: std::ops::Range<usize>,
+    xs: std::ops::Range<usize>,
+    z: impl Fn(usize) -> Option<f64>,
+    norm: HeightNorm,
+) -> Option<[f32; 5]> {
+    let w = frame.intrinsics.width_px as usize;
+    let (mut rgb, mut n) = ([0.0f64; 3], 0.0f64);
+    let (mut zsum, mut zn) = (0.0f64, 0usize);
+    for y in ys {
+        for x in xs.clone() {
+            let i = y * w + x;
+            for (acc, c) in rgb.iter_mut().zip(frame.color[i]) {
+                *acc += f64::from(c);
+            }
+            n += 1.0;
+            if let Some(z) = z(i) {
+                zsum += z;
+                zn += 1;
+            }
+        }
+    }
+    if n == 0.0 {
+        return None;
+    }
+    let mut ch = [0.0f32; 5];
+    for (c, acc) in rgb.iter().enumerate() {
+        ch[c] = (acc / (n * 255.0)) as f32;
+    }
+    if zn > 0 {
+        let z = zsum / zn as f64;
+        ch[3] = ((z - norm.ref_m) / norm.scale_m).clamp(-norm.clip, norm.clip) as f32;
+        ch[4] = 1.0;
+    }
+    Some(ch)
+}
+
+/// Writes the channels of model pixel `o` into an NCHW buffer of planes `plane` long.
+pub(crate) fn put_channels(out: &mut [f32], plane: usize, o: usize, ch: &[f32]) {
+    for (c, v) in ch.iter().enumerate() {
+        out[c * plane + o] = *v;
+    }
+}
+
 /// The 5-channel NCHW input (`[5][model_h][model_w]`, batch of 1) for one frame whose buffers
 /// have already been checked against its intrinsics.
 pub fn features(frame: &RgbdFrame, model_w: usize, model_h: usize, norm: HeightNorm) -> Vec<f32> {
@@ -51,32 +99,11 @@ pub fn features(frame: &RgbdFrame, model_w: usize, model_h: usize, norm: HeightN
     let mut out = vec![0.0f32; 5 * plane];
     let rows = ranges(h, model_h);
     let cols = ranges(w, model_w);
+    let z = |i: usize| Some(z_world[i]).filter(|z| z.is_finite());
     for (my, &(y0, y1)) in rows.iter().enumerate() {
         for (mx, &(x0, x1)) in cols.iter().enumerate() {
-            let (mut rgb, mut n) = ([0.0f64; 3], 0.0f64);
-            let (mut zsum, mut zn) = (0.0f64, 0usize);
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    let i = y * w + x;
-                    for (acc, c) in rgb.iter_mut().zip(frame.color[i]) {
-                        *acc += f64::from(c);
-                    }
-                    n += 1.0;
-                    if z_world[i].is_finite() {
-                        zsum += z_world[i];
-                        zn += 1;
-                    }
-                }
-            }
-            let o = my * model_w + mx;
-            for (c, acc) in rgb.iter().enumerate() {
-                out[c * plane + o] = (acc / (n * 255.0)) as f32;
-            }
-            if zn > 0 {
-                let z = zsum / zn as f64;
-                out[3 * plane + o] =
-                    ((z - norm.ref_m) / norm.scale_m).clamp(-norm.clip, norm.clip) as f32;
-                out[4 * plane + o] = 1.0;
+            if let Some(ch) = area_channels(frame, y0..y1, x0..x1, z, norm) {
+                put_channels(&mut out, plane, my * model_w + mx, &ch);
             }
         }
     }

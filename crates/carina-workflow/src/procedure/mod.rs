@@ -15,7 +15,7 @@ use carina_hal::{
     SegmentationReview, Supervisor, safety,
 };
 use carina_perception::{
-    Detector, Segmentation, Segmenter, exclude_from_trachea_cloud, perception_flags, segment_frame,
+    Detector, Segmentation, Segmenter, perception_flags, segment_frame_excluding,
     segmentation_flags,
 };
 use carina_planner::{CellModel, CutTool, PlannedPath};
@@ -354,7 +354,12 @@ impl Run<'_, '_> {
         let detected_seg = if has(&detections, DetectionClass::Tumor)
             && has(&detections, DetectionClass::Trachea)
         {
-            let seg = segment_frame(self.perception.segmenter, &frame, &detections);
+            let seg = segment_frame_excluding(
+                self.perception.segmenter,
+                &frame,
+                &detections,
+                gripper.as_ref(),
+            );
             if let Ok(seg) = &seg {
                 flags.extend(segmentation_flags(seg, gripper.as_ref()));
             }
@@ -399,12 +404,11 @@ impl Run<'_, '_> {
         }
 
         self.enter(rec, Stage::Segmentation)?;
-        let mut seg = approved_seg
-            .unwrap_or_else(|| segment_frame(self.perception.segmenter, &frame, &boxes))
+        let seg = approved_seg
+            .unwrap_or_else(|| {
+                segment_frame_excluding(self.perception.segmenter, &frame, &boxes, gripper.as_ref())
+            })
             .in_stage(Stage::Segmentation)?;
-        if let Some(g) = &gripper {
-            exclude_from_trachea_cloud(&frame, &mut seg, g).in_stage(Stage::Segmentation)?;
-        }
         self.carry.last_tumor_box_area_px2 = boxes
             .iter()
             .find(|b| b.class == DetectionClass::Tumor)
